@@ -1,0 +1,134 @@
+"""Configurations (polyominoes): connectivity, cut tiles and shape tests.
+
+All functions take any iterable/set of cells; none mutates its input.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Collection, Iterable
+
+from instances.geometry import Cell, neighbours
+
+
+def components(cells: Iterable[Cell]) -> list[set[Cell]]:
+    """Connected components (4-adjacency), largest first, ties by (y, x)."""
+    todo = set(cells)
+    comps: list[set[Cell]] = []
+    while todo:
+        seed = todo.pop()
+        comp = {seed}
+        queue = deque([seed])
+        while queue:
+            c = queue.popleft()
+            for nb in neighbours(c):
+                if nb in todo:
+                    todo.remove(nb)
+                    comp.add(nb)
+                    queue.append(nb)
+        comps.append(comp)
+    comps.sort(key=lambda k: (-len(k), min((c[1], c[0]) for c in k)))
+    return comps
+
+
+def is_connected(cells: Collection[Cell]) -> bool:
+    """True when the cell set is non-empty and 4-connected."""
+    cells = cells if isinstance(cells, (set, frozenset)) else set(cells)
+    if not cells:
+        return False
+    seed = next(iter(cells))
+    seen = {seed}
+    stack = [seed]
+    while stack:
+        c = stack.pop()
+        for nb in neighbours(c):
+            if nb in cells and nb not in seen:
+                seen.add(nb)
+                stack.append(nb)
+    return len(seen) == len(cells)
+
+
+def articulation_points(cells: Collection[Cell]) -> set[Cell]:
+    """Cut tiles of a connected configuration (iterative Hopcroft–Tarjan).
+
+    A tile is a cut tile when removing it disconnects the rest. Runs in
+    O(n); checked against :func:`networkx.articulation_points` in tests.
+    """
+    cells = cells if isinstance(cells, (set, frozenset)) else set(cells)
+    if len(cells) <= 2:
+        return set()
+    root = min(cells)
+    disc: dict[Cell, int] = {root: 0}
+    low: dict[Cell, int] = {root: 0}
+    cut: set[Cell] = set()
+    root_children = 0
+    # Stack entries: (cell, parent, iterator over neighbours).
+    stack = [(root, None, iter(neighbours(root)))]
+    t = 1
+    while stack:
+        c, parent, it = stack[-1]
+        advanced = False
+        for nb in it:
+            if nb not in cells or nb == parent:
+                continue
+            if nb in disc:
+                if disc[nb] < low[c]:
+                    low[c] = disc[nb]
+            else:
+                disc[nb] = low[nb] = t
+                t += 1
+                stack.append((nb, c, iter(neighbours(nb))))
+                advanced = True
+                break
+        if advanced:
+            continue
+        stack.pop()
+        if parent is not None:
+            if low[c] < low[parent]:
+                low[parent] = low[c]
+            if parent == root:
+                root_children += 1
+            elif low[c] >= disc[parent]:
+                cut.add(parent)
+    if root_children >= 2:
+        cut.add(root)
+    return cut
+
+
+def removable_tiles(cells: Collection[Cell]) -> set[Cell]:
+    """Tiles whose removal leaves the configuration connected (non-cut)."""
+    cells = cells if isinstance(cells, (set, frozenset)) else set(cells)
+    if len(cells) == 1:
+        return set()
+    return set(cells) - articulation_points(cells)
+
+
+def is_two_scaled(cells: Collection[Cell]) -> bool:
+    """True when the set is a union of 2×2 blocks on one aligned lattice
+    ``{2i+ox, 2i+ox+1} × {2j+oy, 2j+oy+1}`` for some ``(ox, oy) ∈ {0,1}²``."""
+    cells = set(cells)
+    if not cells or len(cells) % 4:
+        return False
+    for ox in (0, 1):
+        for oy in (0, 1):
+            ok = True
+            for x, y in cells:
+                bx = x - ((x - ox) % 2)
+                by = y - ((y - oy) % 2)
+                block = ((bx, by), (bx + 1, by), (bx, by + 1), (bx + 1, by + 1))
+                if not all(b in cells for b in block):
+                    ok = False
+                    break
+            if ok:
+                return True
+    return False
+
+
+def scale_cells(cells: Iterable[Cell], k: int = 2) -> set[Cell]:
+    """Replace each cell by a k×k block (the k-scaled copy)."""
+    return {
+        (k * x + i, k * y + j)
+        for x, y in cells
+        for i in range(k)
+        for j in range(k)
+    }

@@ -1,0 +1,180 @@
+"""The reconfiguration instance: start S, target T, robot start r0."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from instances.config import is_connected
+from instances.geometry import Cell, manhattan, neighbours
+
+#: Coordinates must lie in ±COORD_LIMIT (the verifier packs cells in ints).
+COORD_LIMIT = 1 << 30
+
+
+class InstanceError(ValueError):
+    """An instance (or schedule) is malformed; the message is one line."""
+
+
+def as_cell(value: Any, what: str = "cell") -> Cell:
+    """Validate one ``[x, y]`` integer pair (JSON booleans/floats rejected)."""
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise InstanceError(f"{what} must be an [x, y] pair, got {value!r}")
+    x, y = value
+    for v in (x, y):
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise InstanceError(
+                f"{what} coordinates must be integers, got {value!r}")
+        if abs(v) >= COORD_LIMIT:
+            raise InstanceError(f"{what} coordinate out of range: {value!r}")
+    return (x, y)
+
+
+def as_cells(values: Any, what: str) -> frozenset[Cell]:
+    """Validate a list of cells without duplicates."""
+    if not isinstance(values, (list, tuple, set, frozenset)):
+        raise InstanceError(f"{what} must be a list of [x, y] cells")
+    cells = [as_cell(v, f"{what} cell") for v in values]
+    out = frozenset(cells)
+    if len(out) != len(cells):
+        seen: set[Cell] = set()
+        dup = next(c for c in cells if c in seen or seen.add(c))
+        raise InstanceError(f"{what} has duplicate cell {list(dup)}")
+    return out
+
+
+def default_robot(start: Iterable[Cell], target: Iterable[Cell]) -> Cell:
+    """MODEL.md's default: the start tile nearest (Manhattan) to the target,
+    ties broken by smallest ``(y, x)``."""
+    target = list(target)
+    tset = set(target)
+
+    def dist(s: Cell) -> int:
+        if s in tset:
+            return 0
+        return min(manhattan(s, t) for t in target)
+
+    return min(start, key=lambda s: (dist(s), s[1], s[0]))
+
+
+@dataclass(frozen=True)
+class Instance:
+    """A validated instance. Construction raises :class:`InstanceError`.
+
+    ``start``/``target``/``obstacles`` are frozensets of integer cells;
+    ``robot`` defaults to :func:`default_robot`; ``bille`` optionally holds
+    the Bill-E start pose ``{"back": cell, "front": cell}``.
+    """
+
+    start: frozenset[Cell]
+    target: frozenset[Cell]
+    robot: Cell | None = None
+    name: str = ""
+    obstacles: frozenset[Cell] = field(default_factory=frozenset)
+    meta: Mapping[str, Any] = field(default_factory=dict)
+    bille: Mapping[str, Cell] | None = None
+
+    def __post_init__(self) -> None:
+        start = as_cells(list(self.start), "start")
+        target = as_cells(list(self.target), "target")
+        obstacles = as_cells(list(self.obstacles), "obstacles")
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "target", target)
+        object.__setattr__(self, "obstacles", obstacles)
+        if not isinstance(self.name, str):
+            raise InstanceError("name must be a string")
+        if not isinstance(self.meta, Mapping):
+            raise InstanceError("meta must be an object")
+        if not start:
+            raise InstanceError("start is empty")
+        if len(start) != len(target):
+            raise InstanceError(
+                f"start has {len(start)} tiles but target has {len(target)}")
+        if not is_connected(start):
+            raise InstanceError("start is not connected")
+        if not is_connected(target):
+            raise InstanceError("target is not connected")
+        for what, cells in (("start", start), ("target", target)):
+            bad = cells & obstacles
+            if bad:
+                c = min(bad)
+                raise InstanceError(f"{what} cell {list(c)} is an obstacle")
+        if self.robot is None:
+            robot = default_robot(start, target)
+        else:
+            robot = as_cell(self.robot, "robot")
+            if robot not in start:
+                raise InstanceError(
+                    f"robot {list(robot)} is not on a start tile")
+        object.__setattr__(self, "robot", robot)
+        if self.bille is not None:
+            object.__setattr__(self, "bille", self._check_bille(self.bille))
+
+    def _check_bille(self, pose: Any) -> dict[str, Cell]:
+        if not isinstance(pose, Mapping) or set(pose) != {"back", "front"}:
+            raise InstanceError("bille must be {\"back\": [x,y], "
+                                "\"front\": [x,y]}")
+        back = as_cell(pose["back"], "bille back")
+        front = as_cell(pose["front"], "bille front")
+        if back not in self.start or front not in self.start:
+            raise InstanceError("bille feet must stand on start tiles")
+        if front not in neighbours(back):
+            raise InstanceError("bille feet must be on adjacent tiles")
+        return {"back": back, "front": front}
+
+    # ------------------------------------------------------------ views
+    @property
+    def n(self) -> int:
+        return len(self.start)
+
+    @property
+    def feasible_trivially(self) -> bool:
+        """False exactly for the model's known infeasible case without
+        obstacles: ``n = 1`` and ``S ≠ T``."""
+        return not (self.n == 1 and self.start != self.target)
+
+    def with_robot(self, robot: Cell) -> Instance:
+        return Instance(self.start, self.target, robot, self.name,
+                        self.obstacles, self.meta, self.bille)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {}
+        if self.name:
+            d["name"] = self.name
+        d["start"] = [list(c) for c in sorted(self.start, key=_yx)]
+        d["target"] = [list(c) for c in sorted(self.target, key=_yx)]
+        d["robot"] = list(self.robot)
+        if self.obstacles:
+            d["obstacles"] = [list(c) for c in sorted(self.obstacles,
+                                                      key=_yx)]
+        if self.bille is not None:
+            d["bille"] = {k: list(v) for k, v in self.bille.items()}
+        if self.meta:
+            d["meta"] = dict(self.meta)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Any) -> Instance:
+        if not isinstance(d, Mapping):
+            raise InstanceError("an instance must be a JSON object")
+        unknown = set(d) - {"name", "start", "target", "robot", "obstacles",
+                            "meta", "bille"}
+        if unknown:
+            raise InstanceError(f"unknown instance field(s) {sorted(unknown)}")
+        for key in ("start", "target"):
+            if key not in d:
+                raise InstanceError(f"instance has no {key!r}")
+        return cls(
+            start=as_cells(d["start"], "start"),
+            target=as_cells(d["target"], "target"),
+            robot=d.get("robot"),
+            name=d.get("name", "") or "",
+            obstacles=as_cells(d.get("obstacles", []), "obstacles"),
+            meta=d.get("meta", {}) or {},
+            bille=d.get("bille"),
+        )
+
+
+def _yx(c: Cell) -> tuple[int, int]:
+    return (c[1], c[0])
