@@ -1,0 +1,338 @@
+"""The ``tilemover`` command line (MODEL.md §4).
+
+Exit codes: 0 success (``optimal``/``feasible``, or ``timeout`` with a
+schedule), 1 invalid schedule (``verify``), 2 bad input, 3 ``failed`` or
+``timeout`` without a schedule, 4 ``infeasible``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from instances.cost import CostModel
+from instances.instance import Instance, InstanceError
+
+EXIT_OK, EXIT_INVALID, EXIT_BAD_INPUT, EXIT_NO_SCHEDULE, EXIT_INFEASIBLE = (
+    0, 1, 2, 3, 4)
+
+
+class CLIError(Exception):
+    """A one-line error for the user; exit code attached."""
+
+    def __init__(self, msg: str, code: int = EXIT_BAD_INPUT):
+        super().__init__(msg)
+        self.code = code
+
+
+# ------------------------------------------------------------ helpers
+def _load_instance(path: str, index: int | None = None) -> Instance:
+    from instances.io import read_instance, read_instances
+
+    if index is None:
+        return read_instance(path)
+    insts = read_instances(path)
+    if not 0 <= index < len(insts):
+        raise CLIError(f"{path}: index {index} out of range "
+                       f"(set has {len(insts)} instances)")
+    return insts[index]
+
+
+def _cost(spec: str | None) -> CostModel:
+    try:
+        return CostModel.parse(spec or "unit")
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+
+
+def _params(items: Sequence[str] | None) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for item in items or ():
+        if "=" not in item:
+            raise CLIError(f"--param expects key=value, got {item!r}")
+        k, v = item.split("=", 1)
+        try:
+            out[k] = json.loads(v)
+        except json.JSONDecodeError:
+            out[k] = v
+    return out
+
+
+def _print_json(obj: Any) -> None:
+    sys.stdout.write(json.dumps(obj, indent=2, default=str) + "\n")
+
+
+# ------------------------------------------------------------ commands
+def cmd_generate(a: argparse.Namespace) -> int:
+    from instances import generators
+    from instances.io import write_instances
+
+    if a.preset:
+        if a.preset not in generators.DEFAULT_SETS:
+            raise CLIError(f"unknown preset {a.preset!r}; choose from "
+                           f"{', '.join(generators.DEFAULT_SETS)}")
+        spec = dict(generators.DEFAULT_SETS[a.preset])
+        family = spec.pop("family")
+        insts = generators.generate(family, **spec)
+    else:
+        if a.family is None or a.count is None or a.seed is None:
+            raise CLIError("generate needs FAMILY, --count and --seed "
+                           "(or --preset NAME)")
+        if a.family not in generators.FAMILIES:
+            raise CLIError(f"unknown family {a.family!r}; choose from "
+                           f"{', '.join(generators.FAMILIES)}")
+        kw: dict[str, Any] = {}
+        if a.tiles:
+            if len(a.tiles) > 2:
+                raise CLIError("--tiles takes n or LO HI")
+            kw["tiles"] = a.tiles[0] if len(a.tiles) == 1 else tuple(a.tiles)
+        if a.gap:
+            if len(a.gap) > 2:
+                raise CLIError("--gap takes g or LO HI")
+            kw["gap"] = (a.gap[0], a.gap[-1])
+        if a.scaled:
+            kw["scaled"] = a.scaled
+        try:
+            insts = generators.generate(a.family, a.count, a.seed, **kw)
+        except ValueError as e:
+            raise CLIError(str(e)) from None
+    write_instances(a.output, insts)
+    print(f"wrote {len(insts)} instances to {a.output}", file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_solve(a: argparse.Namespace) -> int:
+    from instances.io import schedule_to_json, write_atomic
+    from instances.result import Status
+    from solvers.registry import ALGORITHMS, solve
+
+    inst = _load_instance(a.instance, a.index)
+    cost = _cost(a.cost)
+    params = _params(a.param)
+    if a.algorithm not in ALGORITHMS:
+        raise CLIError(f"unknown algorithm {a.algorithm!r}; choose from "
+                       f"{', '.join(ALGORITHMS)}")
+    if a.robot == "bille":
+        try:
+            from heuristics.bille_plan import solve_bille
+        except ImportError:
+            raise CLIError("--robot bille is not available in this "
+                           "version") from None
+        res = solve_bille(inst, a.algorithm, cost=cost,
+                          time_limit=a.time_limit, seed=a.seed, **params)
+    else:
+        try:
+            res = solve(inst, a.algorithm, cost=cost,
+                        time_limit=a.time_limit, seed=a.seed, **params)
+        except (ImportError, AttributeError) as e:
+            raise CLIError(f"algorithm {a.algorithm!r} is not available: "
+                           f"{e}") from None
+        except TypeError as e:
+            raise CLIError(f"bad parameter for {a.algorithm}: {e}") from None
+    text = schedule_to_json(res, inst)
+    if a.output:
+        write_atomic(a.output, text)
+    else:
+        sys.stdout.write(text)
+    print(res.summary(), file=sys.stderr)
+    if res.status == Status.INFEASIBLE:
+        print(f"tilemover: infeasible: {res.meta.get('reason', '')}",
+              file=sys.stderr)
+        return EXIT_INFEASIBLE
+    if res.schedule is None:
+        return EXIT_NO_SCHEDULE
+    return EXIT_OK
+
+
+def cmd_verify(a: argparse.Namespace) -> int:
+    from instances.io import read_schedule
+    from instances.verify import verify
+
+    inst = _load_instance(a.instance, a.index)
+    cost = _cost(a.cost)
+    if a.robot == "bille":
+        return _verify_bille(inst, a.schedule, cost)
+    sched, _rest = read_schedule(a.schedule)
+    v = verify(inst, sched, cost)
+    _print_json(v.to_dict())
+    if not v.ok:
+        print(f"tilemover: invalid schedule: operation {v.index}: "
+              f"{v.reason}", file=sys.stderr)
+        return EXIT_INVALID
+    return EXIT_OK
+
+
+def _verify_bille(inst: Instance, path: str, cost: CostModel) -> int:
+    from instances.io import _load_json, _read_text
+
+    try:
+        from instances import bille
+    except ImportError:
+        raise CLIError("--robot bille is not available in this "
+                       "version") from None
+    d = _load_json(_read_text(path), path)
+    v = bille.verify_schedule_dict(inst, d)
+    _print_json(v.to_dict())
+    if not v.ok:
+        print(f"tilemover: invalid Bill-E schedule: primitive {v.index}: "
+              f"{v.reason}", file=sys.stderr)
+        return EXIT_INVALID
+    return EXIT_OK
+
+
+def cmd_bound(a: argparse.Namespace) -> int:
+    import lower_bounds as lb
+
+    inst = _load_instance(a.instance, a.index)
+    cost = _cost(a.cost)
+    bounds = lb.all_bounds(inst, cost=cost)
+    out: dict[str, Any] = {
+        "bounds": bounds,
+        "lower_bound": max(bounds.values()) if bounds else 0,
+    }
+    base = lb.tsp_paper(inst, time_limit=a.tsp_time_limit)
+    out["baselines"] = {"tsp_paper": base.value}
+    out["baseline_details"] = {"tsp_paper": base.to_dict()}
+    _print_json(out)
+    return EXIT_OK
+
+
+def cmd_show(a: argparse.Namespace) -> int:
+    from instances.ascii import render
+
+    inst = _load_instance(a.instance, a.index)
+    sched = None
+    if a.schedule:
+        from instances.io import read_schedule
+        from instances.verify import verify
+
+        sched, _rest = read_schedule(a.schedule)
+        v = verify(inst, sched)
+        if not v.ok:
+            raise CLIError(f"invalid schedule: operation {v.index}: "
+                           f"{v.reason}", EXIT_INVALID)
+    if a.output:
+        from experiments import plots
+
+        plots.save(inst, sched, a.output)
+        print(f"wrote {a.output}", file=sys.stderr)
+        return EXIT_OK
+    name = inst.name or Path(a.instance).stem
+    print(f"{name}: n = {inst.n}, robot at {list(inst.robot)}")
+    print(render(inst))
+    if sched is not None:
+        from experiments.plots import replay
+
+        tiles, robot = replay(inst, sched)
+        print(f"after {len(sched)} operations:")
+        print(render(inst, tiles, robot))
+    return EXIT_OK
+
+
+def cmd_demo(a: argparse.Namespace) -> int:
+    from experiments.demo import run_demo
+
+    return run_demo(a.set, a.index, a.time_limit)
+
+
+# ------------------------------------------------------------ parser
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="tilemover",
+        description="Reconfigure connected tile arrangements with a single "
+                    "robot: generate, solve, verify, bound, show.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    g = sub.add_parser("generate", help="generate an instance set (JSONL)")
+    g.add_argument("family", nargs="?",
+                   help="boxy, snakey, overlapping or bisector")
+    g.add_argument("--count", type=int)
+    g.add_argument("--seed", type=int)
+    g.add_argument("--tiles", type=int, nargs="+", metavar="N",
+                   help="tile count n, or a range LO HI")
+    g.add_argument("--gap", type=int, nargs="+", metavar="G",
+                   help="bounding-box gap, or a range LO HI")
+    g.add_argument("--scaled", type=int, choices=[2],
+                   help="generate 2-scaled shapes")
+    g.add_argument("--preset", help="reproduce a bundled set by name")
+    g.add_argument("-o", "--output", required=True)
+    g.set_defaults(func=cmd_generate)
+
+    def add_instance(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("instance", help="instance .json (or .jsonl set "
+                                         "with --index)")
+        sp.add_argument("--index", type=int,
+                        help="pick instance K of a .jsonl set")
+
+    s = sub.add_parser("solve", help="run an algorithm, write a schedule")
+    add_instance(s)
+    s.add_argument("--algorithm", "-a", required=True)
+    s.add_argument("--time-limit", type=float)
+    s.add_argument("--cost", help="unit | lambda=L | pickup=K | "
+                                  "move_empty=a,move_loaded=b,pickup=c,"
+                                  "dropoff=d")
+    s.add_argument("--robot", choices=["abstract", "bille"],
+                   default="abstract")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--param", action="append", metavar="KEY=VALUE",
+                   help="algorithm parameter (repeatable)")
+    s.add_argument("-o", "--output", help="schedule file (stdout if "
+                                          "omitted)")
+    s.set_defaults(func=cmd_solve)
+
+    v = sub.add_parser("verify", help="check a schedule, print its cost")
+    add_instance(v)
+    v.add_argument("schedule")
+    v.add_argument("--robot", choices=["abstract", "bille"],
+                   default="abstract")
+    v.add_argument("--cost")
+    v.set_defaults(func=cmd_verify)
+
+    b = sub.add_parser("bound", help="lower bounds and the TSP baseline")
+    add_instance(b)
+    b.add_argument("--cost")
+    b.add_argument("--tsp-time-limit", type=float, default=10.0)
+    b.set_defaults(func=cmd_bound)
+
+    sh = sub.add_parser("show", help="ASCII map, or a picture with -o")
+    add_instance(sh)
+    sh.add_argument("schedule", nargs="?")
+    sh.add_argument("-o", "--output",
+                    help="picture (.png) or animation (.gif, .html)")
+    sh.set_defaults(func=cmd_show)
+
+    d = sub.add_parser("demo", help="run the algorithms on a bundled "
+                                    "instance and compare them")
+    d.add_argument("--set", default="boxy")
+    d.add_argument("--index", type=int, default=0)
+    d.add_argument("--time-limit", type=float, default=10.0)
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    a = parser.parse_args(argv)
+    try:
+        return a.func(a)
+    except CLIError as e:
+        print(f"tilemover: error: {e}", file=sys.stderr)
+        return e.code
+    except (InstanceError, ValueError, KeyError, TypeError) as e:
+        if os.environ.get("TILEMOVER_DEBUG"):
+            raise
+        msg = " ".join(str(e).split())
+        print(f"tilemover: error: {msg}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("tilemover: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,152 @@
+"""The command line: exit codes and one-line errors (MODEL.md §4)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+
+import pytest
+
+from experiments.cli import main
+from instances import Instance
+from instances.io import write_instance
+
+GOOD = {"name": "tiny", "start": [[0, 0], [1, 0]],
+        "target": [[0, 0], [0, 1]], "robot": [0, 0]}
+
+
+def _write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return str(p)
+
+
+def _run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+BAD_INSTANCES = {
+    "malformed": '{"start": [[0,0],[1,0]], "target": ',
+    "duplicate": json.dumps({"start": [[0, 0], [0, 0]],
+                             "target": [[0, 1], [0, 2]]}),
+    "disconnected": json.dumps({"start": [[0, 0], [2, 0]],
+                                "target": [[0, 1], [0, 2]]}),
+    "counts": json.dumps({"start": [[0, 0], [1, 0], [2, 0]],
+                          "target": [[0, 1], [0, 2]]}),
+    "robot_off": json.dumps({"start": [[0, 0], [1, 0]],
+                             "target": [[0, 1], [0, 2]], "robot": [5, 5]}),
+    "float": json.dumps({"start": [[0, 0.5], [1, 0]],
+                         "target": [[0, 1], [0, 2]]}),
+    "not_object": "[1, 2, 3]",
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_INSTANCES))
+@pytest.mark.parametrize("cmd", ["verify", "solve", "show", "bound"])
+def test_bad_instance_one_line_error(tmp_path, capsys, case, cmd):
+    inst = _write(tmp_path, "bad.json", BAD_INSTANCES[case])
+    sched = _write(tmp_path, "s.json", json.dumps(
+        {"robot": [0, 0], "operations": []}))
+    out_path = tmp_path / "out.json"
+    argv = {
+        "verify": ["verify", inst, sched],
+        "solve": ["solve", inst, "-a", "glc", "-o", str(out_path)],
+        "show": ["show", inst],
+        "bound": ["bound", inst],
+    }[cmd]
+    code, out, err = _run(argv, capsys)
+    assert code == 2
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("tilemover: error:")
+    assert not out_path.exists()  # nothing written half-way
+
+
+def test_verify_valid_and_invalid(tmp_path, capsys):
+    inst = _write(tmp_path, "i.json", json.dumps(GOOD))
+    ok = _write(tmp_path, "ok.json", json.dumps(
+        {"robot": [0, 0], "operations": [["pickup", 1, 0],
+                                          ["dropoff", 0, 1]]}))
+    code, out, _ = _run(["verify", inst, ok], capsys)
+    assert code == 0
+    d = json.loads(out)
+    assert d["valid"] and d["makespan"] == 2 and d["pickup"] == 1
+    assert d["cost"]["makespan"] == 2
+    bad = _write(tmp_path, "bad.json", json.dumps(
+        {"robot": [0, 0], "operations": [["move", 1, 0],
+                                          ["pickup", 0, 0],
+                                          ["dropoff", 0, 1]]}))
+    code, out, err = _run(["verify", inst, bad], capsys)
+    assert code == 1
+    d = json.loads(out)
+    assert d["valid"] is False and d["index"] == 2
+    assert "operation 2" in err
+
+
+def test_verify_weighted_cost(tmp_path, capsys):
+    inst = _write(tmp_path, "i.json", json.dumps(GOOD))
+    ok = _write(tmp_path, "ok.json", json.dumps(
+        {"robot": [0, 0], "operations": [["pickup", 1, 0],
+                                          ["dropoff", 0, 1]]}))
+    code, out, _ = _run(["verify", inst, ok, "--cost", "pickup=5"], capsys)
+    assert code == 0 and json.loads(out)["weighted_cost"] == 10
+
+
+def test_bad_schedule_file(tmp_path, capsys):
+    inst = _write(tmp_path, "i.json", json.dumps(GOOD))
+    for text in ("{", json.dumps({"robot": [0, 0]}),
+                 json.dumps({"robot": [0, 0],
+                             "operations": [["jump", 1, 0]]})):
+        bad = _write(tmp_path, "b.json", text)
+        code, _out, err = _run(["verify", inst, bad], capsys)
+        assert code == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_n1_infeasible(tmp_path, capsys):
+    inst = _write(tmp_path, "i.json", json.dumps(
+        {"start": [[0, 0]], "target": [[3, 3]]}))
+    out = tmp_path / "s.json"
+    code, _o, err = _run(["solve", inst, "-a", "glc", "-o", str(out)],
+                         capsys)
+    assert code == 4 and "infeasible" in err
+    assert json.loads(out.read_text())["status"] == "infeasible"
+
+
+def test_unknown_algorithm_and_cost(tmp_path, capsys):
+    inst = _write(tmp_path, "i.json", json.dumps(GOOD))
+    code, _o, err = _run(["solve", inst, "-a", "nope"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    code, _o, err = _run(["solve", inst, "-a", "glc", "--cost", "x=1"],
+                         capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_show_ascii(tmp_path, capsys):
+    p = tmp_path / "i.json"
+    write_instance(p, Instance.from_dict(GOOD))
+    code, out, _ = _run(["show", str(p)], capsys)
+    assert code == 0 and "RS" in out and "T." in out
+
+
+def test_show_png_and_html(tmp_path, capsys):
+    inst = _write(tmp_path, "i.json", json.dumps(GOOD))
+    sched = _write(tmp_path, "ok.json", json.dumps(
+        {"robot": [0, 0], "operations": [["pickup", 1, 0],
+                                          ["dropoff", 0, 1]]}))
+    png = tmp_path / "a.png"
+    assert main(["show", inst, sched, "-o", str(png)]) == 0
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    html = tmp_path / "a.html"
+    assert main(["show", inst, sched, "-o", str(html)]) == 0
+    text = html.read_text()
+    assert "<canvas" in text and '"operations":[["pickup",1,0]' in text
+
+
+@pytest.mark.skipif(shutil.which("tilemover") is None,
+                    reason="console script not installed")
+def test_console_script_help():
+    r = subprocess.run(["tilemover", "--help"], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0 and "solve" in r.stdout
