@@ -234,6 +234,58 @@ def cmd_show(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_run(a: argparse.Namespace) -> int:
+    from experiments.runner import make_jobs, run
+    from instances.io import read_instances
+    from solvers.registry import ALGORITHMS
+
+    sets: dict[str, list[Instance]] = {}
+    for name in a.sets or ():
+        if name.endswith((".jsonl", ".json")):
+            sets[Path(name).stem] = read_instances(name)
+        else:
+            from instances.generators import load_bundled
+
+            try:
+                sets[name] = load_bundled(name)
+            except (KeyError, FileNotFoundError, ValueError):
+                raise CLIError(f"unknown bundled set {name!r}") from None
+    if not sets:
+        raise CLIError("run needs --sets (bundled names or .jsonl files)")
+    if a.limit:
+        sets = {k: v[: a.limit] for k, v in sets.items()}
+    for alg in a.algorithms:
+        if alg not in ALGORITHMS:
+            raise CLIError(f"unknown algorithm {alg!r}")
+    costs = a.cost or ["unit"]
+    for c in costs:
+        _cost(c)
+    params: dict[str, dict[str, Any]] = {}
+    for item in a.param or ():
+        if ":" not in item:
+            raise CLIError("--param for run is ALGORITHM:KEY=VALUE")
+        alg, kv = item.split(":", 1)
+        params.setdefault(alg, {}).update(_params([kv]))
+    jobs = make_jobs(sets, a.algorithms, costs, params, a.seeds,
+                     a.time_limit, with_bounds=not a.no_bounds,
+                     with_tsp=a.tsp)
+    rows = run(jobs, a.output, workers=a.workers, scheduler=a.scheduler,
+               progress=not a.no_progress)
+    print(f"{len(rows)} new rows in {a.output} ({len(jobs)} jobs in all)",
+          file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_reproduce(a: argparse.Namespace) -> int:
+    from experiments.reproduce import reproduce
+
+    out = reproduce(a.output, quick=a.quick, workers=a.workers,
+                    scheduler=a.scheduler, progress=not a.no_progress,
+                    limit=a.limit)
+    print(f"figures and summary.md written to {out}", file=sys.stderr)
+    return EXIT_OK
+
+
 def cmd_demo(a: argparse.Namespace) -> int:
     from experiments.demo import run_demo
 
@@ -305,6 +357,43 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("-o", "--output",
                     help="picture (.png) or animation (.gif, .html)")
     sh.set_defaults(func=cmd_show)
+
+    def add_parallel(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--workers", type=int, default=0,
+                        help="processes (default: the core count)")
+        sp.add_argument("--scheduler",
+                        help="Dask scheduler address, or 'local' for a "
+                             "local Dask cluster")
+        sp.add_argument("--no-progress", action="store_true")
+
+    r = sub.add_parser("run", help="run an experiment grid (resumable)")
+    r.add_argument("--sets", nargs="+",
+                   help="bundled set names or .jsonl files")
+    r.add_argument("--algorithms", nargs="+", default=["ch2c", "glc",
+                                                       "mwpm"])
+    r.add_argument("--cost", action="append",
+                   help="cost model (repeatable)")
+    r.add_argument("--param", action="append",
+                   metavar="ALG:KEY=VALUE")
+    r.add_argument("--seeds", type=int, nargs="+", default=[0])
+    r.add_argument("--time-limit", type=float)
+    r.add_argument("--limit", type=int, help="first N instances per set")
+    r.add_argument("--tsp", action="store_true",
+                   help="also compute the paper's TSP baseline per row")
+    r.add_argument("--no-bounds", action="store_true")
+    add_parallel(r)
+    r.add_argument("-o", "--output", required=True,
+                   help="results .jsonl (appended; existing rows skipped)")
+    r.set_defaults(func=cmd_run)
+
+    rp = sub.add_parser("reproduce", help="the seed's figures + summary")
+    rp.add_argument("--quick", action="store_true",
+                    help="small subset, a few minutes")
+    rp.add_argument("--limit", type=int,
+                    help="instances per set (default: all, or 25 quick)")
+    add_parallel(rp)
+    rp.add_argument("-o", "--output", required=True, help="directory")
+    rp.set_defaults(func=cmd_reproduce)
 
     d = sub.add_parser("demo", help="run the algorithms on a bundled "
                                     "instance and compare them")

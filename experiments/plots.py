@@ -43,10 +43,7 @@ def states(inst: Instance, sched: Schedule | None
 
 def replay(inst: Instance, sched: Schedule) -> tuple[set[Cell], Cell]:
     """Final tiles and robot cell of a (verified) schedule."""
-    last = None
-    for last in states(inst, sched):
-        pass
-    assert last is not None
+    *_, last = states(inst, sched)
     return last[0], last[1]
 
 
@@ -121,7 +118,7 @@ def save(inst: Instance, sched: Schedule | None, path: str) -> None:
         ax = draw_state(inst, extent=extent,
                         title=f"{inst.name or 'instance'}: n = {inst.n}")
     else:
-        fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 5.5))
+        _fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 5.5))
         draw_state(inst, ax=a0, extent=extent, title="start")
         tiles, robot = replay(inst, sched)
         draw_state(inst, tiles, robot, ax=a1, extent=extent,

@@ -115,7 +115,8 @@ def is_two_scaled(cells: Collection[Cell]) -> bool:
             for x, y in cells:
                 bx = x - ((x - ox) % 2)
                 by = y - ((y - oy) % 2)
-                block = ((bx, by), (bx + 1, by), (bx, by + 1), (bx + 1, by + 1))
+                block = ((bx, by), (bx + 1, by), (bx, by + 1),
+                         (bx + 1, by + 1))
                 if not all(b in cells for b in block):
                     ok = False
                     break

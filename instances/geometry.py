@@ -1,4 +1,4 @@
-"""Grid geometry on Z²: cells, adjacency, distances and the 8 grid symmetries."""
+"""Grid geometry on Z²: cells, adjacency, distances, the 8 symmetries."""
 
 from __future__ import annotations
 

@@ -57,7 +57,7 @@ def test_bad_instance_one_line_error(tmp_path, capsys, case, cmd):
         "show": ["show", inst],
         "bound": ["bound", inst],
     }[cmd]
-    code, out, err = _run(argv, capsys)
+    code, _out, err = _run(argv, capsys)
     assert code == 2
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("tilemover: error:")

@@ -1,0 +1,264 @@
+"""The experiment runner: algorithms × instance sets × cost models × params.
+
+Every schedule is re-verified here before its row is written; one JSON
+Lines row per run; resumable (rows already in the output are skipped, a
+torn last line from a killed run is discarded); parallel over processes on
+one machine or over a Dask cluster with the same rows.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import platform
+import socket
+import time
+from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from instances.cost import CostModel
+from instances.instance import Instance
+
+ROW_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run. ``instance`` travels with the job (no file re-reading)."""
+
+    set_name: str
+    index: int
+    instance: Instance = field(compare=False, repr=False)
+    algorithm: str
+    cost: str = "unit"
+    params: tuple[tuple[str, Any], ...] = ()
+    seed: int = 0
+    time_limit: float | None = None
+    with_bounds: bool = True
+    with_tsp: bool = False
+
+    @property
+    def key(self) -> str:
+        """Stable identity of the run, used for resuming."""
+        ident = json.dumps([self.set_name, self.index, self.instance.name,
+                            self.algorithm, self.cost, list(self.params),
+                            self.seed, self.time_limit], sort_keys=True,
+                           default=str)
+        return hashlib.sha1(ident.encode()).hexdigest()[:16]
+
+
+def _versions() -> dict[str, str]:
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for pkg in ("tilemover", "ortools", "pulp", "highspy", "numpy", "scipy",
+                "networkx"):
+        with contextlib.suppress(metadata.PackageNotFoundError):
+            out[pkg] = metadata.version(pkg)
+    return out
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Execute one job and return its row (never raises)."""
+    from instances.verify import verify
+    from solvers.registry import solve
+
+    started = time.time()
+    row: dict[str, Any] = {
+        "key": job.key, "row_version": ROW_VERSION, "set": job.set_name,
+        "index": job.index, "instance": job.instance.name,
+        "n": job.instance.n, "algorithm": job.algorithm, "cost_model":
+        job.cost, "params": dict(job.params), "seed": job.seed,
+        "time_limit": job.time_limit, "host": socket.gethostname(),
+        "cpu_count": os.cpu_count(), "started_at": started,
+        "pid": os.getpid(), "versions": _versions(),
+    }
+    cost = CostModel.parse(job.cost)
+    t0 = time.perf_counter()
+    try:
+        res = solve(job.instance, job.algorithm, cost=cost,
+                    time_limit=job.time_limit, seed=job.seed,
+                    **dict(job.params))
+    except Exception as e:  # a crash is a result too, never a lost row
+        row.update(status="error", verified=False, counters=None, cost=None,
+                   lower_bound=None, runtime_s=time.perf_counter() - t0,
+                   meta={"reason": f"{type(e).__name__}: {e}"})
+        return row
+    wall = time.perf_counter() - t0
+    verified = False
+    counters = None
+    weighted = None
+    if res.schedule is not None:
+        v = verify(job.instance, res.schedule, cost)
+        verified = v.ok
+        if v.ok:
+            counters, weighted = v.counters, v.cost
+        else:  # cannot happen after solve(); never write it as a success
+            res.meta["reason"] = f"unverified schedule: {v.reason}"
+    row.update(
+        status=str(res.status) if (res.schedule is None or verified)
+        else "error",
+        verified=verified, counters=counters, cost=weighted,
+        lower_bound=res.lower_bound, runtime_s=wall,
+        runtime_algorithm_s=res.runtime_s,
+        meta=_jsonable(res.meta),
+    )
+    if job.with_bounds:
+        import lower_bounds as lb
+
+        row["best_lower_bound"] = lb.best_lower_bound(job.instance,
+                                                      cost=cost)
+    if job.with_tsp:
+        import lower_bounds as lb
+
+        base = lb.tsp_paper(job.instance, time_limit=10.0)
+        row["tsp_paper"] = base.value
+        row["tsp_status"] = base.status
+    return row
+
+
+def _jsonable(obj: Any) -> Any:
+    return json.loads(json.dumps(obj, default=str))
+
+
+# ------------------------------------------------------------ resume
+def read_rows(path: str | os.PathLike) -> list[dict[str, Any]]:
+    """Complete rows of a results file; a torn trailing line is ignored."""
+    p = Path(path)
+    if not p.exists():
+        return []
+    rows = []
+    with p.open(encoding="utf-8") as fh:
+        for line in fh:
+            if not line.endswith("\n"):
+                break  # torn write from a killed run
+            try:
+                rows.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue
+    return rows
+
+
+def _repair_tail(path: Path) -> None:
+    """Cut a torn last line so that appends start on a fresh line."""
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    with path.open("rb+") as fh:
+        data = fh.read()
+        if data.endswith(b"\n"):
+            return
+        cut = data.rfind(b"\n") + 1
+        fh.truncate(cut)
+
+
+def _append(fh, row: dict[str, Any]) -> None:
+    fh.write(json.dumps(row, separators=(",", ":"), default=str) + "\n")
+    fh.flush()
+    os.fsync(fh.fileno())
+
+
+# ------------------------------------------------------------ jobs
+def make_jobs(sets: dict[str, Sequence[Instance]], algorithms: Sequence[str],
+              costs: Sequence[str] = ("unit",),
+              params: dict[str, dict[str, Any]] | None = None,
+              seeds: Sequence[int] = (0,), time_limit: float | None = None,
+              with_bounds: bool = True, with_tsp: bool = False) -> list[Job]:
+    """The cross product, in a deterministic order."""
+    jobs = []
+    for set_name, insts in sets.items():
+        for i, inst in enumerate(insts):
+            for alg in algorithms:
+                p = tuple(sorted((params or {}).get(alg, {}).items()))
+                for c in costs:
+                    for s in seeds:
+                        jobs.append(Job(set_name, i, inst, alg, c, p, s,
+                                        time_limit, with_bounds, with_tsp))
+    return jobs
+
+
+def _executor(workers: int, scheduler: str | None) -> tuple[Executor, Any]:
+    if scheduler is None:
+        return ProcessPoolExecutor(max_workers=workers), None
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler == "local":
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        cluster = None
+        client = Client(scheduler)
+    return client.get_executor(), (client, cluster)
+
+
+def run(jobs: Iterable[Job], out: str | os.PathLike, *, workers: int = 0,
+        scheduler: str | None = None, progress: bool = True
+        ) -> list[dict[str, Any]]:
+    """Run the jobs not yet in ``out`` and append one row each.
+
+    ``workers`` 0 means the core count; 1 runs in-process (easy
+    debugging). ``scheduler`` is a Dask address or ``"local"``.
+    Returns the new rows (in completion order).
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _repair_tail(out)
+    done = {r.get("key") for r in read_rows(out)}
+    todo = [j for j in jobs if j.key not in done]
+    workers = workers or os.cpu_count() or 1
+    new_rows: list[dict[str, Any]] = []
+    bar = _bar(len(todo), progress)
+    failures = 0
+    with out.open("a", encoding="utf-8") as fh:
+        for row in _execute(todo, workers, scheduler):
+            _append(fh, row)
+            new_rows.append(row)
+            if row["status"] in ("failed", "error", "timeout"):
+                failures += 1
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(failures=failures, refresh=False)
+    if bar is not None:
+        bar.close()
+    return new_rows
+
+
+def _execute(todo: list[Job], workers: int,
+             scheduler: str | None) -> Iterator[dict[str, Any]]:
+    if not todo:
+        return
+    if workers == 1 and scheduler is None:
+        for j in todo:
+            yield run_job(j)
+        return
+    ex, dask_handles = _executor(workers, scheduler)
+    try:
+        futures = [ex.submit(run_job, j) for j in todo]
+        for f in as_completed(futures):
+            yield f.result()
+    finally:
+        ex.shutdown(wait=True)
+        if dask_handles is not None:
+            client, cluster = dask_handles
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def _bar(total: int, progress: bool):
+    if not progress or total == 0:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", dynamic_ncols=True)
+
+
+def job_summary(job: Job) -> dict[str, Any]:
+    d = asdict(job)
+    d.pop("instance")
+    return d
