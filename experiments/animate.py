@@ -121,6 +121,11 @@ document.getElementById("start").onclick = () => go(0);
 document.getElementById("end").onclick = () => go(frames.length - 1);
 slider.oninput = () => go(Number(slider.value));
 draw();
+// URL fragments for scripted checks: #end, #step=K, #play
+const h = location.hash.slice(1);
+if (h === "end") go(frames.length - 1);
+else if (h.startsWith("step=")) go(Number(h.slice(5)));
+else if (h === "play") document.getElementById("play").onclick();
 </script></body></html>
 """
 

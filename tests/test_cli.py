@@ -140,6 +140,9 @@ def test_show_png_and_html(tmp_path, capsys):
     assert png.read_bytes()[:4] == b"\x89PNG"
     html = tmp_path / "a.html"
     assert main(["show", inst, sched, "-o", str(html)]) == 0
+    gif = tmp_path / "a.gif"
+    assert main(["show", inst, sched, "-o", str(gif)]) == 0
+    assert gif.read_bytes()[:3] == b"GIF"
     text = html.read_text()
     assert "<canvas" in text and '"operations":[["pickup",1,0]' in text
 
