@@ -59,10 +59,23 @@ from instances.instance import Instance
 from instances.io import iter_instance_lines, write_instances
 
 __all__ = [
-    "DEFAULT_GAP", "DEFAULT_SETS", "DEFAULT_TILES", "FAMILIES", "box_gaps",
-    "bisector_family", "boxy", "boxy_family", "bundled_path",
-    "derive_seed", "generate", "generate_one", "load_bundled",
-    "overlapping_family", "separation_case", "snakey", "snakey_family",
+    "DEFAULT_GAP",
+    "DEFAULT_SETS",
+    "DEFAULT_TILES",
+    "FAMILIES",
+    "bisector_family",
+    "box_gaps",
+    "boxy",
+    "boxy_family",
+    "bundled_path",
+    "derive_seed",
+    "generate",
+    "generate_one",
+    "load_bundled",
+    "overlapping_family",
+    "separation_case",
+    "snakey",
+    "snakey_family",
     "write_default_sets",
 ]
 
@@ -182,11 +195,8 @@ def snakey(n: int, rng: RngLike, recency: float = 0.85) -> frozenset[Cell]:
     rand = rng.random
     log_q = math.log1p(-recency) if recency < 1.0 else None
     while len(cells) < n:
-        if log_q is None:
-            k = 0
-        else:
-            # Inverse-CDF geometric draw; 1 - U in (0, 1].
-            k = int(math.log(1.0 - rand()) / log_q)
+        # Inverse-CDF geometric draw (1 - U in (0, 1]); recency 1 -> 0.
+        k = 0 if log_q is None else int(math.log(1.0 - rand()) / log_q)
         idx = len(active) - 1 - k
         if idx < 0:
             idx = 0

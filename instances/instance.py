@@ -46,16 +46,36 @@ def as_cells(values: Any, what: str) -> frozenset[Cell]:
 
 def default_robot(start: Iterable[Cell], target: Iterable[Cell]) -> Cell:
     """MODEL.md's default: the start tile nearest (Manhattan) to the target,
-    ties broken by smallest ``(y, x)``."""
+    ties broken by smallest ``(y, x)``.
+
+    A start tile on the target is at distance 0, so overlapping shapes
+    cost O(n); otherwise all start-target distances are compared, in
+    vectorised chunks for large shapes (O(|S|·|T|) arithmetic)."""
+    start = list(start)
     target = list(target)
     tset = set(target)
+    common = [s for s in start if s in tset]
+    if common:
+        return min(common, key=_yx)
+    if len(start) * len(target) <= 4096:
+        def dist(s: Cell) -> int:
+            return min(manhattan(s, t) for t in target)
 
-    def dist(s: Cell) -> int:
-        if s in tset:
-            return 0
-        return min(manhattan(s, t) for t in target)
+        return min(start, key=lambda s: (dist(s), s[1], s[0]))
+    import numpy as np
 
-    return min(start, key=lambda s: (dist(s), s[1], s[0]))
+    sx, sy = (np.array(v, dtype=np.int64) for v in zip(*start, strict=True))
+    tx, ty = (np.array(v, dtype=np.int64) for v in zip(*target,
+                                                       strict=True))
+    step = max(1, (1 << 21) // len(target))
+    best = np.empty(len(start), dtype=np.int64)
+    for a in range(0, len(start), step):
+        d = (np.abs(sx[a:a + step, None] - tx[None, :])
+             + np.abs(sy[a:a + step, None] - ty[None, :]))
+        best[a:a + step] = d.min(axis=1)
+    dmin = best.min()
+    return min((s for s, d in zip(start, best.tolist(), strict=True)
+                if d == dmin), key=_yx)
 
 
 @dataclass(frozen=True)
@@ -72,8 +92,8 @@ class Instance:
     robot: Cell | None = None
     name: str = ""
     obstacles: frozenset[Cell] = field(default_factory=frozenset)
-    meta: Mapping[str, Any] = field(default_factory=dict)
-    bille: Mapping[str, Cell] | None = None
+    meta: Mapping[str, Any] = field(default_factory=dict, hash=False)
+    bille: Mapping[str, Cell] | None = field(default=None, hash=False)
 
     def __post_init__(self) -> None:
         start = as_cells(list(self.start), "start")
@@ -169,12 +189,19 @@ class Instance:
             start=as_cells(d["start"], "start"),
             target=as_cells(d["target"], "target"),
             robot=d.get("robot"),
-            name=d.get("name", "") or "",
-            obstacles=as_cells(d.get("obstacles", []), "obstacles"),
-            meta=d.get("meta", {}) or {},
+            name=_or(d.get("name"), ""),
+            obstacles=as_cells(_or(d.get("obstacles"), []), "obstacles"),
+            meta=_or(d.get("meta"), {}),
             bille=d.get("bille"),
         )
 
 
 def _yx(c: Cell) -> tuple[int, int]:
     return (c[1], c[0])
+
+
+def _or(value: Any, default: Any) -> Any:
+    """``default`` for a missing or JSON-null field, else the value as
+    given (so that ``"name": 0`` or ``"meta": []`` are rejected, not
+    silently replaced)."""
+    return default if value is None else value
