@@ -97,6 +97,8 @@ def cmd_generate(a: argparse.Namespace) -> int:
             kw["gap"] = (a.gap[0], a.gap[-1])
         if a.scaled:
             kw["scaled"] = a.scaled
+        if a.robot != "default":
+            kw["robot"] = a.robot
         try:
             insts = generators.generate(a.family, a.count, a.seed, **kw)
         except ValueError as e:
@@ -311,6 +313,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="bounding-box gap, or a range LO HI")
     g.add_argument("--scaled", type=int, choices=[2],
                    help="generate 2-scaled shapes")
+    g.add_argument("--robot", choices=["default", "random"],
+                   default="default",
+                   help="robot start: MODEL.md's default rule or a random "
+                        "start tile")
     g.add_argument("--preset", help="reproduce a bundled set by name")
     g.add_argument("-o", "--output", required=True)
     g.set_defaults(func=cmd_generate)

@@ -153,3 +153,31 @@ def test_console_script_help():
     r = subprocess.run(["tilemover", "--help"], capture_output=True,
                        text=True, timeout=60)
     assert r.returncode == 0 and "solve" in r.stdout
+
+
+def test_generate_preset_reproduces_bundled(tmp_path, capsys):
+    from instances.generators import bundled_path
+
+    out = tmp_path / "boxy.jsonl"
+    assert main(["generate", "--preset", "boxy", "-o", str(out)]) == 0
+    assert out.read_text() == bundled_path("boxy").read_text()
+
+
+def test_generate_family_and_errors(tmp_path, capsys):
+    out = tmp_path / "s.jsonl"
+    assert main(["generate", "snakey", "--count", "5", "--seed", "3",
+                 "--tiles", "8", "12", "--gap", "1", "2", "-o",
+                 str(out)]) == 0
+    lines = out.read_text().splitlines()
+    assert len(lines) == 5
+    capsys.readouterr()
+    bad = tmp_path / "bad.jsonl"
+    for argv in (["generate", "boxy", "--count", "3", "--seed", "1",
+                  "--tiles", "1", "-o", str(bad)],
+                 ["generate", "nope", "--count", "3", "--seed", "1",
+                  "-o", str(bad)],
+                 ["generate", "boxy", "--count", "0", "--seed", "1",
+                  "-o", str(bad)]):
+        code, _o, err = _run(argv, capsys)
+        assert code == 2 and len(err.strip().splitlines()) == 1
+        assert not bad.exists()
