@@ -1,0 +1,114 @@
+"""The experiment runner: resumable, verified, same rows in every backend."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from experiments.runner import make_jobs, read_rows, run, run_job
+from instances import Instance, Result, Schedule, Status
+from instances.generators import generate
+from instances.io import write_instances
+from solvers import registry
+
+STABLE = ("key", "set", "index", "instance", "algorithm", "cost_model",
+          "status", "verified", "counters", "cost", "lower_bound",
+          "best_lower_bound")
+
+
+def _stable(rows):
+    return sorted((tuple(json.dumps(r.get(k), sort_keys=True)
+                         for k in STABLE) for r in rows))
+
+
+@pytest.fixture(scope="module")
+def small_sets():
+    return {"boxy": generate("boxy", 6, 5, tiles=(6, 14)),
+            "overlapping": generate("overlapping", 6, 6, tiles=(6, 14))}
+
+
+def test_resume_after_partial_run(tmp_path, small_sets):
+    jobs = make_jobs(small_sets, ["glc", "mwpm"], costs=["unit",
+                                                        "pickup=3"])
+    full = tmp_path / "full.jsonl"
+    run(jobs, full, workers=1, progress=False)
+    part = tmp_path / "part.jsonl"
+    run(jobs[:7], part, workers=1, progress=False)
+    # A torn line, as a kill in the middle of a write would leave.
+    with part.open("a") as fh:
+        fh.write('{"key": "torn", "status": "feas')
+    new = run(jobs, part, workers=1, progress=False)
+    assert len(new) == len(jobs) - 7
+    rows = read_rows(part)
+    keys = [r["key"] for r in rows]
+    assert len(keys) == len(set(keys)) == len(jobs)
+    assert _stable(rows) == _stable(read_rows(full))
+    # Rerunning a finished grid adds nothing.
+    assert run(jobs, part, workers=1, progress=False) == []
+
+
+def test_killed_process_then_resume(tmp_path, small_sets):
+    sets = tmp_path / "set.jsonl"
+    write_instances(sets, small_sets["boxy"] + small_sets["overlapping"])
+    out = tmp_path / "killed.jsonl"
+    cmd = [sys.executable, "-m", "experiments.cli", "run", "--sets",
+           str(sets), "--algorithms", "glc", "mwpm", "ch2c", "--cost",
+           "unit", "--workers", "1", "--no-progress", "-o", str(out)]
+    proc = subprocess.Popen(cmd, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if out.exists() and len(out.read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = read_rows(out)
+    assert 0 < len(before) < 36
+    subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL, timeout=300)
+    rows = read_rows(out)
+    keys = [r["key"] for r in rows]
+    assert len(keys) == len(set(keys)) == 36
+    ref = tmp_path / "ref.jsonl"
+    subprocess.run(cmd[:-1] + [str(ref)], check=True,
+                   stderr=subprocess.DEVNULL, timeout=300)
+    assert _stable(rows) == _stable(read_rows(ref))
+
+
+def test_process_pool_and_dask_agree(tmp_path, small_sets):
+    pytest.importorskip("dask.distributed")
+    jobs = make_jobs({"boxy": small_sets["boxy"][:4]}, ["glc", "ch2c"])
+    a = tmp_path / "pool.jsonl"
+    b = tmp_path / "dask.jsonl"
+    run(jobs, a, workers=2, progress=False)
+    run(jobs, b, workers=2, scheduler="local", progress=False)
+    assert _stable(read_rows(a)) == _stable(read_rows(b))
+    assert len(read_rows(a)) == len(jobs)
+
+
+def _bad_algorithm(instance, **_kw):
+    # Claims success with a schedule that does nothing.
+    return Result("bad", instance.name, Status.FEASIBLE,
+                  Schedule(instance.robot, ()))
+
+
+def test_never_writes_unverified_rows(tmp_path, monkeypatch):
+    inst = Instance.from_dict({"name": "t", "start": [[0, 0], [1, 0]],
+                               "target": [[0, 0], [0, 1]]})
+    monkeypatch.setitem(registry.ALGORITHMS, "bad", registry.AlgorithmSpec(
+        "bad", "test_runner:_bad_algorithm", "heuristic", "none"))
+    jobs = make_jobs({"t": [inst]}, ["bad"])
+    rows = run(jobs, tmp_path / "r.jsonl", workers=1, progress=False)
+    assert rows[0]["status"] == "failed"
+    assert rows[0]["verified"] is False and rows[0]["counters"] is None
+    # Even if solve() itself were bypassed, the runner re-verifies.
+    monkeypatch.setattr(registry, "solve", lambda inst, *a, **k:
+                        _bad_algorithm(inst))
+    row = run_job(jobs[0])
+    assert row["status"] == "error" and row["counters"] is None
