@@ -13,18 +13,22 @@ to the start, since every trip is undone, but the verifier does not know).
 
 Both the fast verifier (``local_check=True``) and the naive one (a full
 search after every pickup) are timed in the same run; the naive one runs
-on a prefix of ``--naive-ops`` operations because it is slow.
+on a prefix of ``--naive-ops`` operations because it is slow (about 10 ms
+per pickup on 10,000 tiles). Wall and CPU seconds are both printed: the
+machine is shared, so CPU time is the steadier figure.
 
 Usage::
 
     python benchmarks/bench_verify.py [--ops 1000000] [--side 100]
-        [--ring 11] [--loops 3] [--naive-ops 20000] [--profile]
+        [--ring 11] [--loops 6] [--naive-ops 10000] [--repeat 3]
+        [--profile]
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
+import math
 import pstats
 import random
 import time
@@ -168,30 +172,37 @@ def final_tiles(tiles: set[Cell], ops: list) -> set[Cell]:
     return cur
 
 
-def timed(inst: Instance, sched: Schedule, local: bool,
-          profile: bool = False) -> tuple[float, object]:
-    prof = cProfile.Profile() if profile else None
-    t0 = time.perf_counter()
-    if prof:
-        prof.enable()
-    v = verify(inst, sched, CostModel.unit(), local_check=local)
-    if prof:
-        prof.disable()
-    dt = time.perf_counter() - t0
-    if prof:
-        pstats.Stats(prof).sort_stats("tottime").print_stats(8)
-    return dt, v
+def timed(inst: Instance, sched: Schedule, local: bool, repeat: int = 1,
+          profile: bool = False) -> tuple[float, float, object]:
+    """Best-of-``repeat`` wall and CPU seconds of one verification (the
+    machine is shared, so CPU time is the steadier figure)."""
+    best_wall = best_cpu = math.inf
+    v = None
+    for _ in range(repeat):
+        prof = cProfile.Profile() if profile else None
+        w0, c0 = time.perf_counter(), time.process_time()
+        if prof:
+            prof.enable()
+        v = verify(inst, sched, CostModel.unit(), local_check=local)
+        if prof:
+            prof.disable()
+        best_wall = min(best_wall, time.perf_counter() - w0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
+        if prof:
+            pstats.Stats(prof).sort_stats("tottime").print_stats(8)
+    return best_wall, best_cpu, v
 
 
 def report(label: str, n: int, sched: Schedule, tiles: set[Cell],
-           dt: float, v) -> None:
+           wall: float, cpu: float, v) -> None:
     pk, fb = count_fallbacks(tiles, list(sched.operations))
     ops = len(sched.operations)
-    print(f"{label:>6}: n={n} tiles, ops={ops}, pickups={pk}, "
-          f"fallback searches={fb}, valid={v.ok}, seconds={dt:.3f}, "
-          f"ops/s={ops / dt:,.0f}")
+    print(f"{label:>5}: n={n} tiles, ops={ops}, pickups={pk}, "
+          f"fallback searches={fb}, valid={v.ok}, wall s={wall:.3f}, "
+          f"cpu s={cpu:.3f}, ops/s wall={ops / wall:,.0f}, "
+          f"ops/s cpu={ops / cpu:,.0f}")
     if not v.ok:
-        print(f"        rejected at {v.index}: {v.reason}")
+        print(f"       rejected at {v.index}: {v.reason}")
 
 
 def main() -> None:
@@ -199,9 +210,11 @@ def main() -> None:
     ap.add_argument("--ops", type=int, default=1_000_000)
     ap.add_argument("--side", type=int, default=100)
     ap.add_argument("--ring", type=int, default=11)
-    ap.add_argument("--loops", type=int, default=3)
-    ap.add_argument("--naive-ops", type=int, default=20_000)
+    ap.add_argument("--loops", type=int, default=6)
+    ap.add_argument("--naive-ops", type=int, default=10_000)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="best of this many fast runs")
     ap.add_argument("--profile", action="store_true")
     a = ap.parse_args()
 
@@ -214,8 +227,8 @@ def main() -> None:
     print(f"built {len(ops)} operations on {len(tiles)} tiles in "
           f"{time.perf_counter() - t0:.1f} s")
 
-    dt, v = timed(inst, sched, True, a.profile)
-    report("fast", len(tiles), sched, tiles, dt, v)
+    wall, cpu, v = timed(inst, sched, True, a.repeat, a.profile)
+    report("fast", len(tiles), sched, tiles, wall, cpu, v)
 
     pre = list(sched.operations[:a.naive_ops])
     carrying, cut = False, 0
@@ -227,12 +240,14 @@ def main() -> None:
     pinst = Instance(frozenset(tiles), frozenset(final_tiles(tiles, pre)),
                      robot, "bench-prefix")
     psched = Schedule(robot, tuple(pre))
-    dtf, vf = timed(pinst, psched, True)
-    report("fast", len(tiles), psched, tiles, dtf, vf)
-    dtn, vn = timed(pinst, psched, False)
-    report("naive", len(tiles), psched, tiles, dtn, vn)
-    print(f"(naive on the first {len(pre)} operations only; "
-          f"speed-up on that prefix {dtn / dtf:,.0f}x)")
+    wf, cf, vf = timed(pinst, psched, True, a.repeat)
+    report("fast", len(tiles), psched, tiles, wf, cf, vf)
+    wn, cn, vn = timed(pinst, psched, False)
+    report("naive", len(tiles), psched, tiles, wn, cn, vn)
+    print(f"fast and naive counters agree on the prefix: "
+          f"{vf.counters == vn.counters}")
+    print(f"(naive on the first {len(pre)} operations only; CPU-time "
+          f"speed-up of fast over naive on that prefix {cn / cf:,.0f}x)")
 
 
 if __name__ == "__main__":

@@ -61,12 +61,13 @@ class CostModel:
         if text in ("", "unit", "makespan"):
             return cls.unit()
         try:
-            parts = dict(
-                (k.strip(), float(v)) for k, v in
-                (p.split("=", 1) for p in text.split(","))
-            )
+            pairs = [(k.strip(), float(v)) for k, v in
+                     (p.split("=", 1) for p in text.split(","))]
         except ValueError:
             raise ValueError(f"cannot parse cost model {text!r}") from None
+        parts = dict(pairs)
+        if len(parts) != len(pairs):
+            raise ValueError(f"cost model {text!r} repeats a weight")
         if set(parts) == {"lambda"}:
             return cls.lam(parts["lambda"])
         if set(parts) == {"pickup"}:

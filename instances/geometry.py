@@ -62,6 +62,8 @@ def symmetry(k: int) -> Callable[[Cell], Cell]:
 
 def inverse_symmetry(k: int) -> Callable[[Cell], Cell]:
     """The inverse of :func:`symmetry` ``k``."""
+    if not 0 <= k < 8:
+        raise ValueError("symmetry index must be in 0..7")
     if k < 4:
         return _rot((4 - k) % 4)
     # (rot_j ∘ m)⁻¹ = m ∘ rot_{-j}; mirrors are involutions.

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 from instances.schedule import Schedule
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     """Outcome of a run (MODEL.md §3)."""
 
     OPTIMAL = "optimal"        # proven optimal

@@ -12,19 +12,25 @@ stays connected. Otherwise a lock-step search runs from each locally
 separated group of neighbours and stops as soon as all groups meet
 (connected) or one group's component is exhausted (disconnected), so a
 leaf-like cut costs only the size of the part it would cut off.
+
+Operations whose coordinates are not integers (or whose ``y`` lies outside
+``[-2**30, 2**30)``, where packing a cell into one int could alias) and
+operations that are not ``(kind, x, y)`` triples are rejected with their
+index, never coerced.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
+from operator import index
 from typing import Any
 
 from instances.cost import CostModel
 from instances.instance import Instance
 from instances.schedule import Schedule
 
-_W = 1 << 32  # cell (x, y) is packed as x * _W + y; |y| < 2**30
+_W = 1 << 32  # (x, y) is packed as (x << 32) + y; -2**30 <= y < 2**30
 _ADJ = frozenset((1, -1, _W, -_W))
 # The 8 ring offsets around a cell, cyclic: E, NE, N, NW, W, SW, S, SE.
 _RING = (_W, _W + 1, 1, -_W + 1, -_W, -_W - 1, -1, _W - 1)
@@ -64,27 +70,46 @@ _ARCS = _arc_table()
 
 
 def pack(c: tuple[int, int]) -> int:
-    return c[0] * _W + c[1]
+    """Pack an integer cell with ``-2**30 <= y < 2**30`` into one int."""
+    return (c[0] << 32) + c[1]
 
 
 def unpack(k: int) -> tuple[int, int]:
+    """Inverse of :func:`pack`."""
     x, y = divmod(k, _W)
     if y >= _W // 2:
         x, y = x + 1, y - _W
     return (x, y)
 
 
+def _ring_mask(tiles: set[int], p: int) -> int:
+    """Bit ``i`` is set when ring cell ``_RING[i]`` around ``p`` is a
+    tile (unrolled; the order of :data:`_RING`)."""
+    return ((p + 4294967296 in tiles)
+            | (p + 4294967297 in tiles) << 1
+            | (p + 1 in tiles) << 2
+            | (p - 4294967295 in tiles) << 3
+            | (p - 4294967296 in tiles) << 4
+            | (p - 4294967297 in tiles) << 5
+            | (p - 1 in tiles) << 6
+            | (p + 4294967295 in tiles) << 7)
+
+
 def _still_connected(tiles: set[int], p: int) -> bool:
     """Is ``tiles`` (from which ``p`` was just removed) connected, given it
     was connected with ``p``? Local 3×3 test, then lock-step searches."""
-    mask = 0
-    for i, off in enumerate(_RING):
-        if p + off in tiles:
-            mask |= 1 << i
-    reps = _ARCS[mask]
+    reps = _ARCS[_ring_mask(tiles, p)]
     if len(reps) <= 1:
         return True
+    return _search(tiles, p, reps)
+
+
+def _search(tiles: set[int], p: int, reps: tuple[int, ...]) -> bool:
+    """Lock-step searches from one neighbour of ``p`` per locally
+    separated arc (``reps``: ring indices); True when all meet."""
     k = len(reps)
+    if k == 2:
+        return _search2(tiles, p + _RING[reps[0]], p + _RING[reps[1]])
     starts = [p + _RING[i] for i in reps]
     owner = {c: j for j, c in enumerate(starts)}
     root = list(range(k))
@@ -104,15 +129,14 @@ def _still_connected(tiles: set[int], p: int) -> bool:
             if not fr:
                 continue
             c = fr.popleft()
-            for off in (1, -1, _W, -_W):
-                nb = c + off
+            for nb in (c + 1, c - 1, c + _W, c - _W):
                 if nb not in tiles:
                     continue
                 o = owner.get(nb)
                 if o is None:
                     owner[nb] = j
                     fr.append(nb)
-                else:
+                elif o != j:
                     a, b = find(o), find(j)
                     if a != b:
                         root[a] = b
@@ -127,6 +151,37 @@ def _still_connected(tiles: set[int], p: int) -> bool:
                     return False
 
 
+def _search2(tiles: set[int], a: int, b: int) -> bool:
+    """The two-arc case of :func:`_search` (by far the commonest): two
+    alternating breadth-first searches from ``a`` and ``b``; True as
+    soon as they touch, False when either is exhausted."""
+    W = _W
+    seen_a, seen_b = {a}, {b}
+    qa, qb = [a], [b]
+    ia = ib = 0
+    while True:
+        if ia == len(qa):
+            return False
+        c = qa[ia]
+        ia += 1
+        for nb in (c + 1, c - 1, c + W, c - W):
+            if nb in tiles and nb not in seen_a:
+                if nb in seen_b:
+                    return True
+                seen_a.add(nb)
+                qa.append(nb)
+        if ib == len(qb):
+            return False
+        c = qb[ib]
+        ib += 1
+        for nb in (c + 1, c - 1, c + W, c - W):
+            if nb in tiles and nb not in seen_b:
+                if nb in seen_a:
+                    return True
+                seen_b.add(nb)
+                qb.append(nb)
+
+
 def _connected_full(tiles: set[int]) -> bool:
     """Plain graph search over all tiles (the naive check)."""
     if not tiles:
@@ -136,8 +191,7 @@ def _connected_full(tiles: set[int]) -> bool:
     stack = [seed]
     while stack:
         c = stack.pop()
-        for off in (1, -1, _W, -_W):
-            nb = c + off
+        for nb in (c + 1, c - 1, c + _W, c - _W):
             if nb in tiles and nb not in seen:
                 seen.add(nb)
                 stack.append(nb)
@@ -204,78 +258,115 @@ def verify(instance: Instance, schedule: Schedule | Any,
         weighted cost; or the first illegal operation's index and reason.
     """
     cost = cost or CostModel.unit()
-    W = _W
     adj = _ADJ
-    tiles = {x * W + y for x, y in instance.start}
-    blocked = {x * W + y for x, y in instance.obstacles}
-    robot = tuple(schedule.robot)
+    arcs = _ARCS
+    tiles = {(x << 32) + y for x, y in instance.start}
+    blocked = {(x << 32) + y for x, y in instance.obstacles}
+    try:
+        robot = tuple(schedule.robot)
+    except TypeError:
+        robot = None
     if robot != instance.robot:
         return Verdict(False, index=0, reason=(
-            f"schedule starts the robot at {list(robot)}, but the instance's "
-            f"robot is at {list(instance.robot)}"))
-    r = robot[0] * W + robot[1]
+            f"schedule starts the robot at "
+            f"{_show(None if robot is None else list(robot))}, but the "
+            f"instance's robot is at {list(instance.robot)}"))
+    r = pack(instance.robot)
     carrying = False
-    src = 0
-    me = ml = pk = dp = disp = 0
+    sx = sy = 0  # the carried tile's source cell
+    mv = pk = dp = disp = 0  # moves, pickups, dropoffs, displacement
+    ml = mv0 = 0  # loaded moves; the move count at the last pickup
     ops = schedule.operations
 
     def fail(i: int, why: str) -> Verdict:
         return Verdict(False, index=i, reason=why)
 
-    for i, op in enumerate(ops):
-        kind, x, y = op
-        c = x * W + y
-        if c - r not in adj:
-            return fail(i, f"{kind} {[x, y]} is not adjacent to the robot "
-                           f"at {list(unpack(r))}")
-        if kind == "move":
-            if c not in tiles:
-                return fail(i, f"move onto empty cell {[x, y]}")
-            r = c
-            if carrying:
-                ml += 1
+    i, op = -1, None
+    try:
+        for i, op in enumerate(ops):
+            kind, x, y = op
+            if type(x) is not int or type(y) is not int:
+                # numpy and other integers become Python ints (fixed-width
+                # shifts could wrap); floats and strings raise TypeError.
+                x, y = index(x), index(y)
+            # -2**30 <= y < 2**30, so that packing is exact.
+            if (y >> 30) + 1 >> 1:
+                return fail(i, f"{_kind(kind)} {[x, y]}: coordinate "
+                               "out of range")
+            c = (x << 32) + y
+            if c - r not in adj:
+                return fail(i, f"{_kind(kind)} {[x, y]} is not adjacent "
+                               f"to the robot at {list(unpack(r))}")
+            if kind == "move":
+                if c not in tiles:
+                    return fail(i, f"move onto empty cell {[x, y]}")
+                r = c
+                mv += 1
+            elif kind == "pickup":
+                if carrying:
+                    return fail(i, f"pickup {[x, y]} while carrying a tile")
+                if c not in tiles:
+                    return fail(i, f"pickup of empty cell {[x, y]}")
+                tiles.discard(c)
+                if local_check:
+                    reps = arcs[
+                        (c + 4294967296 in tiles)
+                        | (c + 4294967297 in tiles) << 1
+                        | (c + 1 in tiles) << 2
+                        | (c - 4294967295 in tiles) << 3
+                        | (c - 4294967296 in tiles) << 4
+                        | (c - 4294967297 in tiles) << 5
+                        | (c - 1 in tiles) << 6
+                        | (c + 4294967295 in tiles) << 7]
+                    ok = len(reps) <= 1 or _search(tiles, c, reps)
+                else:
+                    ok = _connected_full(tiles)
+                if not ok:
+                    return fail(i, f"pickup of cut tile {[x, y]} "
+                                   "disconnects the configuration")
+                carrying = True
+                sx, sy = x, y
+                mv0 = mv
+                pk += 1
+            elif kind == "dropoff":
+                if not carrying:
+                    return fail(i, f"dropoff {[x, y]} while not carrying")
+                if c in tiles:
+                    return fail(i, f"dropoff on a tile at {[x, y]}")
+                if c in blocked:
+                    return fail(i, f"dropoff on obstacle {[x, y]}")
+                tiles.add(c)
+                carrying = False
+                ml += mv - mv0
+                disp += abs(sx - x) + abs(sy - y)
+                dp += 1
             else:
-                me += 1
-        elif kind == "pickup":
-            if carrying:
-                return fail(i, f"pickup {[x, y]} while carrying a tile")
-            if c not in tiles:
-                return fail(i, f"pickup of empty cell {[x, y]}")
-            tiles.discard(c)
-            ok = (_still_connected(tiles, c) if local_check
-                  else _connected_full(tiles))
-            if not ok:
-                return fail(i, f"pickup of cut tile {[x, y]} disconnects "
-                               "the configuration")
-            carrying = True
-            src = c
-            pk += 1
-        elif kind == "dropoff":
-            if not carrying:
-                return fail(i, f"dropoff {[x, y]} while not carrying")
-            if c in tiles:
-                return fail(i, f"dropoff on a tile at {[x, y]}")
-            if c in blocked:
-                return fail(i, f"dropoff on obstacle {[x, y]}")
-            tiles.add(c)
-            carrying = False
-            a, b = unpack(src)
-            disp += abs(a - x) + abs(b - y)
-            dp += 1
-        else:
-            return fail(i, f"unknown operation kind {kind!r}")
-    n = len(ops)
+                return fail(i, f"unknown operation kind {_show(kind)}")
+    except (TypeError, ValueError):
+        return fail(i, f"malformed operation {_show(op)}: expected "
+                       "[kind, x, y] with integer x, y")
+    n = i + 1
     if carrying:
         return fail(n, "schedule ends while carrying a tile")
-    if tiles != {x * W + y for x, y in instance.target}:
-        missing = len(instance.target) - len(
-            tiles & {x * W + y for x, y in instance.target})
+    goal = {(x << 32) + y for x, y in instance.target}
+    if tiles != goal:
+        missing = len(goal - tiles)
         return fail(n, f"final shape differs from the target "
                        f"({missing} target cell(s) empty)")
-    counters = {"move_empty": me, "move_loaded": ml, "pickup": pk,
-                "dropoff": dp, "makespan": me + ml + pk + dp,
+    counters = {"move_empty": mv - ml, "move_loaded": ml, "pickup": pk,
+                "dropoff": dp, "makespan": mv + pk + dp,
                 "pairs": dp, "tile_displacement": disp}
     return Verdict(True, counters, cost.weigh(counters))
+
+
+def _kind(kind: Any) -> str:
+    return kind if kind in ("move", "pickup", "dropoff") else _show(kind)
+
+
+def _show(v: Any) -> str:
+    """A short one-line rendering of an untrusted value."""
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def check(instance: Instance, schedule: Schedule,
