@@ -1,1 +1,68 @@
-"""tilemover: lower_bounds."""
+"""Proven lower bounds on the remaining cost of a reconfiguration
+(ALGORITHMS.md §6), and the seed's TSP baseline (§5, not a bound).
+
+Every bound has the call shape ``f(instance, state=None, cost=None) ->
+float | None``: ``state`` defaults to the start state, ``cost`` to the
+unit model, and ``None`` means the bound declines that cost model (none of
+the current ones does: each is proved for arbitrary non-negative weights,
+see its docstring). A maximum of valid bounds is valid, so
+:func:`best_lower_bound` takes the maximum; bounds are never added.
+
+``tsp_paper`` is deliberately not in :data:`BOUNDS`: it can exceed the
+optimum (the caterpillar example).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from instances.cost import CostModel
+from instances.instance import Instance
+from lower_bounds.matching import (
+    count_bound,
+    l1_alpha,
+    l1_matching_bound,
+    potential_bound,
+    trip_matching_bound,
+)
+from lower_bounds.state import State
+from lower_bounds.trip import carried_cost, closure, trip_cost
+from lower_bounds.tsp_nbhd import count_far_bound, tsp_nbhd_bound
+from lower_bounds.tsp_paper import TSPBaseline, tsp_paper
+
+Bound = Callable[[Instance, State | None, CostModel | None], float | None]
+
+#: Name → bound function, in increasing typical cost of evaluation.
+BOUNDS: dict[str, Bound] = {
+    "count": count_bound,
+    "count_far": count_far_bound,
+    "potential": potential_bound,
+    "l1_matching": l1_matching_bound,
+    "trip_matching": trip_matching_bound,
+    "tsp_nbhd": tsp_nbhd_bound,
+}
+
+
+def all_bounds(instance: Instance, state: State | None = None,
+               cost: CostModel | None = None) -> dict[str, float]:
+    """Every bound of :data:`BOUNDS` that accepts ``cost`` (None skipped)."""
+    out: dict[str, float] = {}
+    for name, f in BOUNDS.items():
+        v = f(instance, state, cost)
+        if v is not None:
+            out[name] = float(v)
+    return out
+
+
+def best_lower_bound(instance: Instance, state: State | None = None,
+                     cost: CostModel | None = None) -> float:
+    """The maximum of the valid bounds (0 if none applies)."""
+    return max(all_bounds(instance, state, cost).values(), default=0.0)
+
+
+__all__ = [
+    "BOUNDS", "State", "TSPBaseline", "all_bounds", "best_lower_bound",
+    "carried_cost", "closure", "count_bound", "count_far_bound",
+    "l1_alpha", "l1_matching_bound", "potential_bound", "trip_cost",
+    "trip_matching_bound", "tsp_nbhd_bound", "tsp_paper",
+]

@@ -1,0 +1,389 @@
+"""Tests for lower_bounds: every bound ≤ a brute-force optimum (at the
+start and at mid-schedule states, unit and weighted), consistency along
+edges, the closed forms of the trip metric, Held–Karp, and the seed's TSP
+baseline (which is *not* a bound)."""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import random
+
+import numpy as np
+import pytest
+from scipy.optimize import linear_sum_assignment
+
+try:  # run as the ``tests`` package or with tests/ on sys.path
+    from tests import brute
+    from tests.shapes import random_instance, special_instances
+except ImportError:
+    import brute
+    from shapes import random_instance, special_instances
+
+from instances import CostModel, Instance, manhattan
+from lower_bounds import (
+    BOUNDS,
+    State,
+    all_bounds,
+    best_lower_bound,
+    carried_cost,
+    count_far_bound,
+    l1_matching_bound,
+    trip_cost,
+    trip_matching_bound,
+    tsp_nbhd_bound,
+    tsp_paper,
+)
+from lower_bounds.tsp_nbhd import (
+    held_karp_path,
+    mst_path_bound,
+    subset_path_bound,
+)
+
+KINDS = ("separated", "bisectors", "overlap")
+WEIGHTED = {
+    "lambda=0.5": CostModel.lam(0.5),
+    "pickup=3": CostModel.expensive_pickup(3),
+    "arbitrary": CostModel(move_empty=0.7, move_loaded=1.6, pickup=0.3,
+                           dropoff=2.2),
+    "cheap-loaded": CostModel(move_empty=1.3, move_loaded=0.4, pickup=0.9,
+                              dropoff=0.2),
+}
+EPS = 1e-9
+
+
+def sample(count: int, seed: int, nmin: int = 2, nmax: int = 5
+           ) -> list[Instance]:
+    rng = random.Random(seed)
+    return [random_instance(rng.randint(nmin, nmax), rng, KINDS[i % 3])
+            for i in range(count)]
+
+
+def caterpillar() -> Instance:
+    return next(i for i in special_instances() if i.name == "caterpillar")
+
+
+def random_walk(instance: Instance, steps: int, rng: random.Random,
+                cost: CostModel | None = None
+                ) -> list[tuple[State, float, State]]:
+    """Edges (s, w, s') of a random legal walk from the start."""
+    s = State.initial(instance)
+    out = []
+    for _ in range(steps):
+        succ = brute.successors(s, cost)
+        w, t = rng.choice(succ)
+        out.append((s, w, t))
+        s = t
+    return out
+
+
+def check_below(instance: Instance, table: brute.CostToGo,
+                states: list[State], cost: CostModel | None) -> int:
+    """Assert every bound ≤ the brute cost-to-go at each state; returns
+    the number of comparisons."""
+    k = 0
+    for s in states:
+        opt = table.get(s)
+        if opt is None:
+            continue
+        for name, v in all_bounds(instance, s, cost).items():
+            assert v <= opt + EPS, (name, v, opt, instance.to_dict(), s)
+            k += 1
+    return k
+
+
+# ---------------------------------------------------------------- metric
+def brute_closure(cost: CostModel | None, radius: int = 9) -> dict:
+    """Dijkstra over offsets in a window: cheapest relay chain of trips
+    costing pickup + dropoff + loaded·max(d − 2, [d = 1])."""
+    p = 2.0 if cost is None else cost.pickup + cost.dropoff
+    lo = 1.0 if cost is None else cost.move_loaded
+    cells = [(x, y) for x in range(-radius, radius + 1)
+             for y in range(-radius, radius + 1)]
+    dist = {(0, 0): 0.0}
+    heap = [(0.0, (0, 0))]
+    while heap:
+        d, c = heapq.heappop(heap)
+        if d > dist[c]:
+            continue
+        for q in cells:
+            dd = manhattan(c, q)
+            if dd == 0:
+                continue
+            nd = d + p + lo * max(dd - 2, 1 if dd == 1 else 0)
+            if nd < dist.get(q, float("inf")) - EPS:
+                dist[q] = nd
+                heapq.heappush(heap, (nd, q))
+    return dist
+
+
+@pytest.mark.parametrize("cost", [None, *WEIGHTED.values()],
+                         ids=["unit", *WEIGHTED])
+def test_closure_formula_matches_relay_dijkstra(cost):
+    dist = brute_closure(cost)
+    for (x, y), v in dist.items():
+        if abs(x) + abs(y) <= 8:  # well inside the window
+            assert trip_cost((0, 0), (x, y), cost) == pytest.approx(v)
+
+
+def test_unit_trip_metric_values():
+    assert trip_cost((0, 0), (0, 0)) == 0
+    assert trip_cost((0, 0), (1, 0)) == 3
+    assert trip_cost((0, 0), (1, 1)) == 2
+    assert trip_cost((0, 0), (3, 4)) == 7
+    # λ-model: 2-cell relays are free, only odd displacements cost.
+    lam = CostModel.lam(0.5)
+    assert trip_cost((0, 0), (4, 2), lam) == 0
+    assert trip_cost((0, 0), (4, 3), lam) == 1
+
+
+@pytest.mark.parametrize("cost", [None, *WEIGHTED.values()],
+                         ids=["unit", *WEIGHTED])
+def test_carried_cost_is_min_over_first_drop(cost):
+    """carried_cost(R) = min over drop cells q ≠ r of dropoff + loaded·
+    (|r − q| − 1) + c*(q, t), checked by enumeration."""
+    wd = 1.0 if cost is None else cost.dropoff
+    lo = 1.0 if cost is None else cost.move_loaded
+    r = (0, 0)
+    window = [(x, y) for x in range(-8, 9) for y in range(-8, 9)
+              if (x, y) != r]
+    for t in [(0, 0), (1, 0), (1, 1), (2, 1), (3, 0), (2, 3), (4, 1)]:
+        best = min(wd + lo * (manhattan(r, q) - 1) + trip_cost(q, t, cost)
+                   for q in window)
+        assert float(carried_cost(manhattan(r, t), cost)) == \
+            pytest.approx(best)
+
+
+def test_closure_is_a_metric_on_small_grid():
+    pts = [(x, y) for x in range(-3, 4) for y in range(-3, 4)]
+    for cost in [None, *WEIGHTED.values()]:
+        for a, b, c in itertools.product(pts[::5], pts[::3], pts[::4]):
+            assert trip_cost(a, c, cost) <= (
+                trip_cost(a, b, cost) + trip_cost(b, c, cost) + EPS)
+
+
+# ---------------------------------------------------------------- bounds
+def test_api_shape_and_goal_state():
+    inst = sample(1, 3, 4, 4)[0]
+    vals = all_bounds(inst)
+    assert set(vals) == set(BOUNDS)
+    assert best_lower_bound(inst) == max(vals.values())
+    assert "tsp_paper" not in BOUNDS
+    goal = State(inst.target, next(iter(inst.target)), False)
+    for cost in [None, *WEIGHTED.values()]:
+        assert all(v == 0 for v in all_bounds(inst, goal, cost).values())
+    assert State.initial(inst) == State(inst.start, inst.robot, False)
+
+
+def test_bounds_below_optimum_unit():
+    """~200 random instances n = 2..5: all bounds ≤ OPT at the start, at
+    states along an optimal path, along random walks, and at random states
+    of the cost-to-go table."""
+    rng = random.Random(11)
+    insts = sample(195, 1) + [i for i in special_instances()
+                              if i.n <= 5]
+    checks = 0
+    for inst in insts:
+        table = brute.CostToGo(inst, extra=3)
+        opt = table.start_value
+        s0 = State.initial(inst)
+        assert best_lower_bound(inst) <= opt + EPS
+        path = table.path()
+        assert path[0] == s0 and path[-1].is_goal(inst)
+        states = path[1:-1:2]
+        states += [t for _, _, t in random_walk(inst, 12, rng)][::3]
+        states += [s for s, _ in table.sample(rng, 6)]
+        checks += check_below(inst, table, [s0, *states], None)
+    assert checks > 5000
+
+
+def test_bounds_below_optimum_weighted():
+    rng = random.Random(12)
+    insts = sample(48, 2, 2, 5)
+    checks = 0
+    for k, inst in enumerate(insts):
+        name = list(WEIGHTED)[k % len(WEIGHTED)]
+        cost = WEIGHTED[name]
+        table = brute.CostToGo(inst, cost=cost, extra=2)
+        states = [State.initial(inst)]
+        states += [t for _, _, t in random_walk(inst, 10, rng, cost)][::2]
+        states += table.path()[1:-1:2]
+        states += [s for s, _ in table.sample(rng, 10)]
+        checks += check_below(inst, table, states, cost)
+    assert checks > 1500
+
+
+def test_bounds_are_tight_somewhere():
+    """The test above can fail: on these instances the best bound equals
+    the optimum (so an off-by-one upward would be caught)."""
+    tight = 0
+    for inst in sample(40, 5, 2, 4):
+        opt = brute.optimum(inst)
+        lb = best_lower_bound(inst)
+        assert lb <= opt
+        tight += lb == opt
+    assert tight >= 5
+
+
+@pytest.mark.parametrize("cost", [None, *WEIGHTED.values()],
+                         ids=["unit", *WEIGHTED])
+def test_consistency_along_edges(cost):
+    """h(s) ≤ w(s → s') + h(s') for trip_matching and count_far, and the
+    symmetric |h(s) − h(s')| ≤ 1 for the unit model."""
+    rng = random.Random(13)
+    n_edges = 0
+    for inst in sample(25, 4, 2, 6):
+        for s, _w, _t in random_walk(inst, 25, rng):
+            for w, t in brute.successors(s, cost):
+                for f in (trip_matching_bound, count_far_bound):
+                    hs, ht = f(inst, s, cost), f(inst, t, cost)
+                    assert hs <= w + ht + EPS, (f.__name__, s, t)
+                    if cost is None:
+                        assert abs(hs - ht) <= 1 + EPS
+                    n_edges += 1
+    assert n_edges > 1000
+
+
+def test_carrying_state_extra_source():
+    """While carrying, the carried tile's cost to t is |r − t|₁ (unit)."""
+    inst = Instance(frozenset({(0, 0), (1, 0)}), frozenset({(0, 3), (0, 4)}),
+                    (0, 0))
+    s = State(frozenset({(0, 0)}), (0, 0), True)  # carrying (1, 0)'s tile
+    # Out = {(0,0)}, In = {(0,3),(0,4)}; rows: (0,0) and the carried tile.
+    assert trip_matching_bound(inst, s) == 3 + 4
+    assert brute.optimum(inst, s) >= 7
+
+
+def test_l1_matching_equals_profile_formula_when_separated():
+    """ALGORITHMS.md §2.9: with ymin(S) > ymax(T) the L1 matching is
+    y(S) − y(T) + Σ_k |P_S(k) − P_T(k)|."""
+    seen = 0
+    for inst in sample(60, 6, 3, 12):
+        s, t = inst.start, inst.target
+        if min(c[1] for c in s) <= max(c[1] for c in t):
+            continue
+        xs = range(min(c[0] for c in s | t), max(c[0] for c in s | t) + 1)
+        prof = sum(abs(sum(c[0] <= k for c in s) - sum(c[0] <= k for c in t))
+                   for k in xs)
+        formula = sum(c[1] for c in s) - sum(c[1] for c in t) + prof
+        assert l1_matching_bound(inst) == formula
+        seen += 1
+    assert seen >= 10
+
+
+def test_matching_matches_full_assignment():
+    """Fixing S∩T (matching Out → In only) equals the full S → T matching
+    under the metric c*, for the unit and weighted models."""
+    for inst in sample(60, 7, 3, 8):
+        s = sorted(inst.start)
+        t = sorted(inst.target)
+        for cost in [None, *WEIGHTED.values()]:
+            m = np.array([[trip_cost(a, b, cost) for b in t] for a in s])
+            r, c = linear_sum_assignment(m)
+            assert trip_matching_bound(inst, None, cost) == pytest.approx(
+                m[r, c].sum())
+
+
+def test_l1_scaling_under_weights():
+    inst = caterpillar()
+    assert l1_matching_bound(inst) == 18
+    assert l1_matching_bound(inst, None, CostModel.lam(0.5)) == 0
+    assert l1_matching_bound(inst, None, CostModel.expensive_pickup(3)) == 18
+
+
+# ---------------------------------------------------------------- tsp_nbhd
+def brute_path(g0: np.ndarray, g: np.ndarray) -> float:
+    k = len(g0)
+    best = float("inf")
+    for perm in itertools.permutations(range(k)):
+        v = g0[perm[0]] + sum(g[perm[i], perm[i + 1]] for i in range(k - 1))
+        best = min(best, v)
+    return best
+
+
+def test_held_karp_exact_and_relaxations_below():
+    rng = np.random.default_rng(0)
+    for k in range(1, 8):
+        for _ in range(5):
+            g0 = rng.integers(0, 6, k).astype(float)
+            g = rng.integers(0, 6, (k, k)).astype(float)
+            g = np.minimum(g, g.T)  # g is symmetric
+            exact = brute_path(g0, g)
+            assert held_karp_path(g0, g) == exact
+            assert mst_path_bound(g0, g) <= exact + EPS
+            subsets = max(
+                brute_path(g0[list(b)], g[np.ix_(b, b)])
+                for m in range(1, k + 1)
+                for b in itertools.combinations(range(k), m))
+            assert subset_path_bound(g0, g) == subsets
+
+
+def test_tsp_nbhd_large_uses_sound_relaxation():
+    """Beyond 14 cells the value is the max of an MST and a subset
+    Held–Karp: both ≤ the exact subset maximum (checked at 16 cells by
+    running Held–Karp on everything)."""
+    from lower_bounds.tsp_nbhd import _g, _g0
+    rng = random.Random(15)
+    for _ in range(3):
+        inst = random_instance(8, rng, "separated")
+        cells = sorted(inst.start | inst.target)
+        g0, g = _g0(inst.robot, cells), _g(cells)
+        exact = subset_path_bound(g0, g)
+        assert exact >= held_karp_path(g0, g)
+        v = tsp_nbhd_bound(inst) - 2 * inst.n
+        assert 0 <= v <= exact + EPS
+
+
+def test_prim_matches_scipy_mst():
+    from scipy.sparse.csgraph import minimum_spanning_tree
+    rng = np.random.default_rng(1)
+    for k in (1, 2, 5, 40, 120):
+        g0 = rng.integers(0, 5, k).astype(float)
+        g = rng.integers(0, 5, (k, k)).astype(float)
+        g = np.minimum(g, g.T)
+        w = np.zeros((k + 1, k + 1))
+        w[0, 1:] = w[1:, 0] = g0
+        w[1:, 1:] = g
+        w += 1.0  # SciPy reads 0 as "no edge"
+        np.fill_diagonal(w, 0.0)
+        ref = minimum_spanning_tree(w).sum() - k
+        assert mst_path_bound(g0, g) == pytest.approx(ref)
+
+
+# ---------------------------------------------------------------- tsp_paper
+def brute_tsp(inst: Instance) -> float:
+    s = sorted(inst.start)
+    t = sorted(inst.target)
+    n = len(s)
+    best = float("inf")
+    for ps in itertools.permutations(range(n)):
+        for pt in itertools.permutations(range(n)):
+            v = sum(manhattan(s[ps[i]], t[pt[i]]) for i in range(n))
+            v += sum(manhattan(t[pt[i]], s[ps[i + 1]]) for i in range(n - 1))
+            best = min(best, v)
+    return best
+
+
+def test_tsp_paper_equals_brute_force_tour():
+    for inst in sample(24, 8, 2, 4):
+        r = tsp_paper(inst, time_limit=10, num_workers=1)
+        assert r.status == "optimal"
+        assert r.tour_length == brute_tsp(inst)
+        assert r.value == r.tour_length - 2 * inst.n
+        assert r.bound == r.value and r.gap == 0
+        assert len(r.pairs) == inst.n
+        assert sorted(p for p, _ in r.pairs) == sorted(inst.start)
+        assert sorted(q for _, q in r.pairs) == sorted(inst.target)
+
+
+def test_tsp_paper_is_not_a_lower_bound():
+    """ALGORITHMS.md §5: the caterpillar has tsp_paper = 22 > OPT = 19."""
+    inst = caterpillar()
+    r = tsp_paper(inst)
+    assert (r.tour_length, r.value, r.status) == (28, 22, "optimal")
+    opt = brute.optimum(inst)
+    assert opt == 19
+    assert r.value > opt
+    assert best_lower_bound(inst) <= opt
+    d = r.to_dict()
+    assert d["value"] == 22 and len(d["pairs"]) == 3
