@@ -120,13 +120,11 @@ def cmd_solve(a: argparse.Namespace) -> int:
         raise CLIError(f"unknown algorithm {a.algorithm!r}; choose from "
                        f"{', '.join(ALGORITHMS)}")
     if a.robot == "bille":
-        try:
-            from heuristics.bille_plan import solve_bille
-        except ImportError:
-            raise CLIError("--robot bille is not available in this "
-                           "version") from None
+        from solvers.bille_solve import solve_bille
+
         res = solve_bille(inst, a.algorithm, cost=cost,
-                          time_limit=a.time_limit, seed=a.seed, **params)
+                          time_limit=a.time_limit, seed=a.seed,
+                          rules=_rules(a), **params)
     else:
         try:
             res = solve(inst, a.algorithm, cost=cost,
@@ -158,7 +156,7 @@ def cmd_verify(a: argparse.Namespace) -> int:
     inst = _load_instance(a.instance, a.index)
     cost = _cost(a.cost)
     if a.robot == "bille":
-        return _verify_bille(inst, a.schedule, cost)
+        return _verify_bille(inst, a.schedule, _rules(a))
     sched, _rest = read_schedule(a.schedule)
     v = verify(inst, sched, cost)
     _print_json(v.to_dict())
@@ -169,16 +167,23 @@ def cmd_verify(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _verify_bille(inst: Instance, path: str, cost: CostModel) -> int:
+def _rules(a: argparse.Namespace):
+    from instances.bille import BilleRules
+
+    return BilleRules(front_clear=not a.no_front_clear,
+                      max_neighbours=a.max_neighbours)
+
+
+def _verify_bille(inst: Instance, path: str, rules) -> int:
+    from instances import bille
     from instances.io import _load_json, _read_text
 
-    try:
-        from instances import bille
-    except ImportError:
-        raise CLIError("--robot bille is not available in this "
-                       "version") from None
     d = _load_json(_read_text(path), path)
-    v = bille.verify_schedule_dict(inst, d)
+    if not isinstance(d, dict) or "bille" not in d:
+        raise CLIError(f"{path}: no 'bille' block (run solve --robot "
+                       "bille)")
+    pose, prims = bille.from_dict(d["bille"])
+    v = bille.verify_gait(inst, pose.back, pose.front, prims, rules)
     _print_json(v.to_dict())
     if not v.ok:
         print(f"tilemover: invalid Bill-E schedule: primitive {v.index}: "
@@ -218,14 +223,29 @@ def cmd_show(a: argparse.Namespace) -> int:
         if not v.ok:
             raise CLIError(f"invalid schedule: operation {v.index}: "
                            f"{v.reason}", EXIT_INVALID)
+    pose = None
+    if a.robot == "bille":
+        from instances.bille import default_pose, from_dict
+
+        p = default_pose(inst)
+        if a.schedule:
+            from instances.io import _load_json, _read_text
+
+            d = _load_json(_read_text(a.schedule), a.schedule)
+            if isinstance(d, dict) and "bille" in d:
+                p, _prims = from_dict(d["bille"])
+        pose = (p.back, p.front)
     if a.output:
         from experiments import plots
 
-        plots.save(inst, sched, a.output)
+        plots.save(inst, sched, a.output, pose=pose)
         print(f"wrote {a.output}", file=sys.stderr)
         return EXIT_OK
     name = inst.name or Path(a.instance).stem
     print(f"{name}: n = {inst.n}, robot at {list(inst.robot)}")
+    if pose is not None:
+        print(f"Bill-E: back foot {list(pose[0])}, front foot "
+              f"{list(pose[1])}")
     print(render(inst))
     if sched is not None:
         from experiments.plots import replay
@@ -327,6 +347,14 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--index", type=int,
                         help="pick instance K of a .jsonl set")
 
+    def add_bille_rules(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--no-front-clear", action="store_true",
+                        help="Bill-E: allow a tile in front of the "
+                             "pickup/dropoff location")
+        sp.add_argument("--max-neighbours", action="store_true",
+                        help="Bill-E: forbid hard locations (>= 2 "
+                             "occupied neighbours)")
+
     s = sub.add_parser("solve", help="run an algorithm, write a schedule")
     add_instance(s)
     s.add_argument("--algorithm", "-a", required=True)
@@ -337,6 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--robot", choices=["abstract", "bille"],
                    default="abstract")
     s.add_argument("--seed", type=int, default=0)
+    add_bille_rules(s)
     s.add_argument("--param", action="append", metavar="KEY=VALUE",
                    help="algorithm parameter (repeatable)")
     s.add_argument("-o", "--output", help="schedule file (stdout if "
@@ -349,6 +378,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--robot", choices=["abstract", "bille"],
                    default="abstract")
     v.add_argument("--cost")
+    add_bille_rules(v)
     v.set_defaults(func=cmd_verify)
 
     b = sub.add_parser("bound", help="lower bounds and the TSP baseline")
@@ -362,6 +392,9 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("schedule", nargs="?")
     sh.add_argument("-o", "--output",
                     help="picture (.png) or animation (.gif, .html)")
+    sh.add_argument("--robot", choices=["abstract", "bille"],
+                    default="abstract",
+                    help="bille: draw the two feet and the heading")
     sh.set_defaults(func=cmd_show)
 
     def add_parallel(sp: argparse.ArgumentParser) -> None:

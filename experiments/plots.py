@@ -87,6 +87,21 @@ def draw_state(inst: Instance, tiles: set[Cell] | None = None,
     return ax
 
 
+def draw_pose(back: Cell, front: Cell, ax, carrying: bool = False):
+    """Draw Bill-E's two feet (back: square, front: circle with the
+    gripper) and its heading (arrow from back to front and beyond)."""
+    bx, by = back
+    fx, fy = front
+    hx, hy = fx - bx, fy - by
+    ax.plot([bx], [by], "s", color="black", ms=9)
+    ax.plot([fx], [fy], "o", color="black", ms=9,
+            mfc="yellow" if carrying else "black")
+    ax.annotate("", xy=(fx + 0.45 * hx, fy + 0.45 * hy), xytext=(bx, by),
+                arrowprops={"arrowstyle": "->", "color": "black",
+                            "lw": 1.8})
+    return ax
+
+
 def _extent(inst: Instance, sched: Schedule | None):
     cells = set(inst.start) | set(inst.target) | set(inst.obstacles)
     if sched is not None:
@@ -94,7 +109,8 @@ def _extent(inst: Instance, sched: Schedule | None):
     return bounding_box(cells)
 
 
-def save(inst: Instance, sched: Schedule | None, path: str) -> None:
+def save(inst: Instance, sched: Schedule | None, path: str,
+         pose: tuple[Cell, Cell] | None = None) -> None:
     """Write a picture (``.png``/``.svg``/``.pdf``), or an animation of the
     schedule (``.gif``, or a self-contained ``.html`` page)."""
     import matplotlib
@@ -117,9 +133,13 @@ def save(inst: Instance, sched: Schedule | None, path: str) -> None:
     if sched is None:
         ax = draw_state(inst, extent=extent,
                         title=f"{inst.name or 'instance'}: n = {inst.n}")
+        if pose is not None:
+            draw_pose(*pose, ax)
     else:
         _fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 5.5))
         draw_state(inst, ax=a0, extent=extent, title="start")
+        if pose is not None:
+            draw_pose(*pose, a0)
         tiles, robot = replay(inst, sched)
         draw_state(inst, tiles, robot, ax=a1, extent=extent,
                    title=f"after {len(sched)} operations")

@@ -181,3 +181,49 @@ def test_generate_family_and_errors(tmp_path, capsys):
         code, _o, err = _run(argv, capsys)
         assert code == 2 and len(err.strip().splitlines()) == 1
         assert not bad.exists()
+
+
+LINE = {"name": "line6", "start": [[x, 0] for x in range(6)],
+        "target": [[x, 0] for x in range(-1, 5)], "robot": [0, 0]}
+
+
+def test_bille_solve_verify_show(tmp_path, capsys):
+    inst = _write(tmp_path, "i.json", json.dumps(LINE))
+    out = tmp_path / "s.json"
+    code, _o, _e = _run(["solve", inst, "-a", "astar", "--robot", "bille",
+                         "-o", str(out)], capsys)
+    assert code == 0
+    d = json.loads(out.read_text())
+    assert d["status"] == "optimal" and d["weighted_cost"] == 8
+    prims = d["bille"]["primitives"]
+    assert prims.count("pickup") == 1
+    code, out_text, _e = _run(["verify", inst, str(out), "--robot",
+                               "bille"], capsys)
+    v = json.loads(out_text)
+    assert code == 0 and v["valid"] and v["gait_makespan"] == len(prims)
+    # The abstract schedule of the same trips also verifies.
+    code, _o, _e = _run(["verify", inst, str(out)], capsys)
+    assert code == 0
+    # Tamper: drop the first primitive -> invalid at some index.
+    d["bille"]["primitives"] = ["pickup", *prims]
+    bad = _write(tmp_path, "bad.json", json.dumps(d))
+    code, out_text, err = _run(["verify", inst, bad, "--robot", "bille"],
+                               capsys)
+    assert code == 1 and json.loads(out_text)["index"] == 0
+    png = tmp_path / "p.png"
+    assert main(["show", inst, str(out), "--robot", "bille", "-o",
+                 str(png)]) == 0
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_bille_converted_or_failed_with_reason(tmp_path, capsys):
+    inst = _write(tmp_path, "i.json", json.dumps(GOOD))
+    out = tmp_path / "s.json"
+    code, _o, _e = _run(["solve", inst, "-a", "glc", "--robot", "bille",
+                         "--param", "gait_aware=false", "-o", str(out)],
+                        capsys)
+    # With n = 2 both feet stand on the two tiles: a front pickup needs
+    # tiles at p − h and p − 2h, so no trip is possible.
+    d = json.loads(out.read_text())
+    assert code == 3 and d["meta"]["reason"] == "gait_infeasible"
+    assert d["operations"] == [] and d["meta"]["rule"]

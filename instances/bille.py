@@ -1,0 +1,854 @@
+"""The Bill-E gait model (MODEL.md §2, ALGORITHMS.md §8): poses, primitives,
+hardware rules, the gait verifier and the abstract → gait converter.
+
+The inchworm robot stands with a back foot ``b`` and a front foot ``f`` on
+two adjacent tiles; its heading is ``h = f − b`` and the gripper sits on the
+front foot, so it lifts and places only at ``q = f + h``. The primitives
+(exactly MODEL.md §2's table; ``R_cw(x, y) = (y, −x)``,
+``R_ccw(x, y) = (−y, x)``):
+
+==============  =====================  ==================
+primitive       new (back, front)      needs a tile at
+==============  =====================  ==================
+forward         (f, f+h)               f+h
+backward        (b−h, b)               b−h
+front_cw/ccw    (b, b+R(h))            b+R(h)
+forward_cw/ccw  (f, f+R(h))            f+R(h)
+turn_cw/ccw     (b, b−h)               b−h
+pickup          unchanged, lifts f+h   f+h; C∖{f+h} connected
+dropoff         unchanged, fills f+h   f+h empty
+==============  =====================  ==================
+
+While carrying, the carried tile is not a tile. Rules (:class:`BilleRules`):
+``front_clear`` forbids handling ``q`` while ``q+h`` holds a tile;
+a location with ≥ 2 occupied neighbours other than ``f`` is *hard* — always
+counted, forbidden under ``max_neighbours``.
+
+Facts used by the bounds and tests [P] (proved in the docstrings of
+:func:`trip_lower_bound` and :func:`chain_bound`): every locomotion primitive
+moves the pose's midpoint ``(b+f)/2`` by exactly 1 in L1, and a trip over
+``d ≥ 1`` cells needs ≥ ``max(1, d − 3)`` locomotion primitives between its
+pickup and dropoff.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Collection, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+from instances.config import is_connected
+from instances.geometry import Cell, neighbours
+from instances.instance import Instance, InstanceError, as_cell
+from instances.result import Status
+from instances.schedule import Schedule
+from instances.verify import verify
+
+FORWARD, BACKWARD = "forward", "backward"
+FRONT_CW, FRONT_CCW = "front_cw", "front_ccw"
+FORWARD_CW, FORWARD_CCW = "forward_cw", "forward_ccw"
+TURN_CW, TURN_CCW = "turn_cw", "turn_ccw"
+PICKUP, DROPOFF = "pickup", "dropoff"
+
+#: The eight locomotion primitives, in the (deterministic) search order.
+LOCOMOTION: tuple[str, ...] = (FORWARD, BACKWARD, FRONT_CW, FRONT_CCW,
+                               FORWARD_CW, FORWARD_CCW, TURN_CW, TURN_CCW)
+#: All ten primitives.
+PRIMITIVES: tuple[str, ...] = (*LOCOMOTION, PICKUP, DROPOFF)
+
+
+def r_cw(h: Cell) -> Cell:
+    """Rotate a heading by 90° clockwise: ``(x, y) ↦ (y, −x)``."""
+    return (h[1], -h[0])
+
+
+def r_ccw(h: Cell) -> Cell:
+    """Rotate a heading by 90° counter-clockwise: ``(x, y) ↦ (−y, x)``."""
+    return (-h[1], h[0])
+
+
+class Pose(NamedTuple):
+    """Feet of the robot: ``back`` and ``front`` on adjacent cells."""
+
+    back: Cell
+    front: Cell
+
+    @property
+    def heading(self) -> Cell:
+        return (self.front[0] - self.back[0], self.front[1] - self.back[1])
+
+    @property
+    def target(self) -> Cell:
+        """The gripper cell ``q = f + h``."""
+        (bx, by), (fx, fy) = self.back, self.front
+        return (2 * fx - bx, 2 * fy - by)
+
+    def target_ahead(self) -> Cell:
+        """The cell in front of the gripper cell, ``q + h`` (the
+        ``front_clear`` cell)."""
+        (bx, by), (fx, fy) = self.back, self.front
+        return (3 * fx - 2 * bx, 3 * fy - 2 * by)
+
+
+def locomote(pose: Pose, prim: str) -> tuple[Pose, Cell]:
+    """The pose after locomotion primitive ``prim`` and the cell where the
+    moved foot lands (it needs a tile there). Raises ``ValueError`` for a
+    non-locomotion name."""
+    (bx, by), (fx, fy) = pose
+    hx, hy = fx - bx, fy - by
+    if prim == FORWARD:
+        c = (fx + hx, fy + hy)
+        return Pose(pose.front, c), c
+    if prim == BACKWARD:
+        c = (bx - hx, by - hy)
+        return Pose(c, pose.back), c
+    if prim in (TURN_CW, TURN_CCW):
+        c = (bx - hx, by - hy)
+        return Pose(pose.back, c), c
+    if prim == FRONT_CW:
+        c = (bx + hy, by - hx)
+        return Pose(pose.back, c), c
+    if prim == FRONT_CCW:
+        c = (bx - hy, by + hx)
+        return Pose(pose.back, c), c
+    if prim == FORWARD_CW:
+        c = (fx + hy, fy - hx)
+        return Pose(pose.front, c), c
+    if prim == FORWARD_CCW:
+        c = (fx - hy, fy + hx)
+        return Pose(pose.front, c), c
+    raise ValueError(f"unknown locomotion primitive {prim!r}")
+
+
+@dataclass(frozen=True)
+class BilleRules:
+    """Hardware rules and primitive weights of the gait model.
+
+    Parameters
+    ----------
+    front_clear : bool
+        Forbid a pickup/dropoff at ``q = f+h`` while a tile lies at ``q+h``
+        (on by default, MODEL.md §2).
+    max_neighbours : bool
+        Forbid *hard* locations (≥ 2 occupied neighbours besides ``f``);
+        they are counted either way.
+    weights : mapping primitive → non-negative float
+        Missing primitives weigh 1. The gait makespan is the weighted sum.
+    """
+
+    front_clear: bool = True
+    max_neighbours: bool = False
+    weights: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        w = dict(self.weights)
+        for k, v in w.items():
+            if k not in PRIMITIVES:
+                raise ValueError(f"unknown primitive {k!r} in weights")
+            if (isinstance(v, bool) or not isinstance(v, (int, float))
+                    or not math.isfinite(v) or v < 0):
+                raise ValueError(f"weight of {k} must be finite and >= 0")
+        object.__setattr__(self, "weights", w)
+
+    def weight(self, prim: str) -> float:
+        return self.weights.get(prim, 1.0)
+
+    @property
+    def is_unit(self) -> bool:
+        return all(self.weight(p) == 1 for p in PRIMITIVES)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"front_clear": self.front_clear,
+                "max_neighbours": self.max_neighbours,
+                "weights": dict(self.weights)}
+
+
+def handling_check(tiles: Collection[Cell], pose: Pose, rules: BilleRules,
+                   *, pickup: bool, obstacles: Collection[Cell] = (),
+                   check_connected: bool = True) -> tuple[str | None, bool]:
+    """Check a pickup (``pickup=True``) or dropoff at ``q = f+h``.
+
+    ``tiles`` is the current configuration (the carried tile not in it).
+    Returns ``(rule, hard)``: ``rule`` is ``None`` when legal, else a short
+    code (``"empty"``, ``"occupied"``, ``"obstacle"``, ``"front_clear"``,
+    ``"max_neighbours"``, ``"cut_tile"``); ``hard`` tells whether ``q`` has
+    ≥ 2 occupied neighbours besides the front foot. The load state is the
+    caller's business.
+    """
+    q = pose.target
+    f = pose.front
+    if pickup:
+        if q not in tiles:
+            return "empty", False
+    else:
+        if q in tiles:
+            return "occupied", False
+        if q in obstacles:
+            return "obstacle", False
+    hx, hy = pose.heading
+    hard = sum(1 for c in neighbours(q) if c != f and c in tiles) >= 2
+    if rules.front_clear and (q[0] + hx, q[1] + hy) in tiles:
+        return "front_clear", hard
+    if hard and rules.max_neighbours:
+        return "max_neighbours", hard
+    if pickup and check_connected:
+        rest = set(tiles)
+        rest.discard(q)
+        if not is_connected(rest):
+            return "cut_tile", hard
+    return None, hard
+
+
+def default_pose(instance: Instance) -> Pose:
+    """MODEL.md §2's start pose: ``instance.bille`` if given, else
+    ``back = robot`` and ``front`` its first tile neighbour in the order
+    +x, +y, −x, −y. Raises :class:`InstanceError` when the robot's tile
+    has no tile neighbour (``n = 1``)."""
+    if instance.bille is not None:
+        return Pose(tuple(instance.bille["back"]),
+                    tuple(instance.bille["front"]))
+    r = instance.robot
+    for c in neighbours(r):
+        if c in instance.start:
+            return Pose(r, c)
+    raise InstanceError("Bill-E needs two adjacent start tiles to stand on "
+                        "(n = 1)")
+
+
+# ---------------------------------------------------------------- verifier
+@dataclass
+class GaitVerdict:
+    """The gait verifier's answer.
+
+    ``counters`` has one entry per primitive plus ``locomotion``,
+    ``primitives`` (total count), ``pairs``, ``hard_locations`` and
+    ``tile_displacement``; ``gait_makespan`` is the weighted primitive sum.
+    On failure ``index`` is the 0-based index of the first illegal
+    primitive (the number of primitives for end-of-sequence errors).
+    """
+
+    ok: bool
+    counters: dict[str, int] = field(default_factory=dict)
+    gait_makespan: float | None = None
+    hard_locations: int = 0
+    hard_cells: list[tuple[int, Cell]] = field(default_factory=list)
+    index: int | None = None
+    reason: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        if not self.ok:
+            return {"valid": False, "index": self.index,
+                    "reason": self.reason}
+        return {"valid": True, "gait_makespan": self.gait_makespan,
+                "hard_locations": self.hard_locations,
+                "counters": dict(self.counters)}
+
+
+def zero_counters() -> dict[str, int]:
+    """The counters of the empty primitive sequence."""
+    return dict.fromkeys((*PRIMITIVES, "locomotion", "primitives", "pairs",
+                          "hard_locations", "tile_displacement"), 0)
+
+
+def verify_gait(instance: Instance, back: Cell, front: Cell,
+                primitives: Sequence[str], rules: BilleRules | None = None,
+                *, strict_start: bool = True) -> GaitVerdict:
+    """Replay a Bill-E primitive sequence and check every primitive.
+
+    Parameters
+    ----------
+    instance : Instance
+    back, front : Cell
+        The start pose. With ``strict_start`` (default) it must be
+        :func:`default_pose` of the instance; otherwise any two adjacent
+        start tiles.
+    primitives : sequence of primitive names (:data:`PRIMITIVES`)
+    rules : BilleRules, default ``BilleRules()``
+
+    Returns
+    -------
+    GaitVerdict
+        Counters, weighted gait makespan and hard locations; or the index
+        and reason of the first illegal primitive. The final shape must
+        equal the target with the robot not carrying.
+    """
+    rules = rules or BilleRules()
+    tiles = set(instance.start)
+    prims = list(primitives)
+    try:
+        pose = Pose(as_cell(back, "bille back"), as_cell(front, "bille front"))
+    except InstanceError as e:
+        return GaitVerdict(False, index=0, reason=str(e))
+    if not prims and instance.n == 1 and instance.start == instance.target:
+        return GaitVerdict(True, zero_counters(), 0.0)
+    if strict_start:
+        try:
+            want = default_pose(instance)
+        except InstanceError as e:
+            return GaitVerdict(False, index=0, reason=str(e))
+        if pose != want:
+            return GaitVerdict(False, index=0, reason=(
+                f"start pose back {list(pose.back)} front {list(pose.front)}"
+                f" is not the instance's pose back {list(want.back)} front "
+                f"{list(want.front)}"))
+    if pose.back not in tiles or pose.front not in tiles:
+        return GaitVerdict(False, index=0,
+                           reason="start feet must stand on start tiles")
+    if pose.front not in neighbours(pose.back):
+        return GaitVerdict(False, index=0,
+                           reason="start feet must be on adjacent tiles")
+    counts = dict.fromkeys(PRIMITIVES, 0)
+    carrying: Cell | None = None
+    hard: list[tuple[int, Cell]] = []
+    disp = 0
+    total = 0.0
+
+    def fail(i: int, why: str) -> GaitVerdict:
+        return GaitVerdict(False, index=i, reason=why)
+
+    for i, prim in enumerate(prims):
+        if prim in LOCOMOTION:
+            new, c = locomote(pose, prim)
+            if c not in tiles:
+                why = "the carried tile's cell" if c == carrying else ""
+                return fail(i, f"{prim} needs a tile at {list(c)}"
+                               + (f" ({why})" if why else ""))
+            pose = new
+        elif prim in (PICKUP, DROPOFF):
+            q = pose.target
+            if prim == PICKUP and carrying is not None:
+                return fail(i, f"pickup {list(q)} while carrying a tile")
+            if prim == DROPOFF and carrying is None:
+                return fail(i, f"dropoff {list(q)} while not carrying")
+            rule, is_hard = handling_check(
+                tiles, pose, rules, pickup=prim == PICKUP,
+                obstacles=instance.obstacles)
+            if rule is not None:
+                return fail(i, _rule_text(rule, prim, q, pose))
+            if is_hard:
+                hard.append((i, q))
+            if prim == PICKUP:
+                tiles.remove(q)
+                carrying = q
+            else:
+                tiles.add(q)
+                disp += abs(q[0] - carrying[0]) + abs(q[1] - carrying[1])
+                carrying = None
+        else:
+            return fail(i, f"unknown primitive {prim!r}")
+        counts[prim] += 1
+        total += rules.weight(prim)
+    n = len(prims)
+    if carrying is not None:
+        return fail(n, "sequence ends while carrying a tile")
+    if tiles != set(instance.target):
+        missing = len(instance.target - tiles)
+        return fail(n, f"final shape differs from the target "
+                       f"({missing} target cell(s) empty)")
+    counters = dict(counts)
+    counters["locomotion"] = sum(counts[p] for p in LOCOMOTION)
+    counters["primitives"] = n
+    counters["pairs"] = counts[DROPOFF]
+    counters["hard_locations"] = len(hard)
+    counters["tile_displacement"] = disp
+    return GaitVerdict(True, counters, total, len(hard), hard)
+
+
+def _rule_text(rule: str, prim: str, q: Cell, pose: Pose) -> str:
+    h = list(pose.heading)
+    front = [q[0] + h[0], q[1] + h[1]]
+    return {
+        "empty": f"pickup of empty cell {list(q)}",
+        "occupied": f"dropoff on a tile at {list(q)}",
+        "obstacle": f"dropoff on obstacle {list(q)}",
+        "front_clear": f"{prim} at {list(q)} blocked by front_clear: a tile "
+                       f"lies in front at {front}",
+        "max_neighbours": f"{prim} at {list(q)} forbidden by max_neighbours:"
+                          " >= 2 occupied neighbours besides the front foot",
+        "cut_tile": f"pickup of cut tile {list(q)} disconnects the "
+                    "configuration",
+    }[rule]
+
+
+# ---------------------------------------------------------------- JSON
+def to_dict(pose: Pose, primitives: Iterable[str]) -> dict[str, Any]:
+    """The schedule's ``"bille"`` block of MODEL.md §3."""
+    return {"back": list(pose.back), "front": list(pose.front),
+            "primitives": list(primitives)}
+
+
+def from_dict(d: Any) -> tuple[Pose, list[str]]:
+    """Parse a ``"bille"`` block; raises :class:`InstanceError`."""
+    if not isinstance(d, Mapping):
+        raise InstanceError("bille must be an object")
+    unknown = set(d) - {"back", "front", "primitives"}
+    if unknown or not {"back", "front", "primitives"} <= set(d):
+        raise InstanceError('bille must be {"back": [x,y], "front": [x,y], '
+                            '"primitives": [...]}')
+    back = as_cell(d["back"], "bille back")
+    front = as_cell(d["front"], "bille front")
+    prims = d["primitives"]
+    if not isinstance(prims, list) or not all(
+            isinstance(p, str) and p in PRIMITIVES for p in prims):
+        raise InstanceError(
+            f"bille primitives must be a list of {', '.join(PRIMITIVES)}")
+    return Pose(back, front), list(prims)
+
+
+# ---------------------------------------------------------------- search
+def poses_facing(tiles: Collection[Cell], q: Cell) -> list[Pose]:
+    """Poses with both feet on ``tiles`` whose gripper cell is ``q``
+    (``f = q − h``, ``b = q − 2h``), in heading order +x, +y, −x, −y."""
+    out = []
+    for hx, hy in ((1, 0), (0, 1), (-1, 0), (0, -1)):
+        f = (q[0] - hx, q[1] - hy)
+        b = (q[0] - 2 * hx, q[1] - 2 * hy)
+        if f in tiles and b in tiles:
+            out.append(Pose(b, f))
+    return out
+
+
+def _successors(pose: Pose, tiles: Collection[Cell]):
+    for prim in LOCOMOTION:
+        new, c = locomote(pose, prim)
+        if c in tiles:
+            yield prim, new
+
+
+def pose_distances(tiles: Collection[Cell], sources: Mapping[Pose, float],
+                   rules: BilleRules, goals: Collection[Pose] | None = None
+                   ) -> tuple[dict[Pose, float], dict[Pose, tuple]]:
+    """Dijkstra over poses on ``tiles`` with locomotion edges.
+
+    Returns ``(dist, parent)`` where ``parent[pose] = (prev, prim)`` or
+    ``None`` at a source. Stops once every pose of ``goals`` is settled.
+    """
+    dist: dict[Pose, float] = {}
+    parent: dict[Pose, tuple | None] = {}
+    heap: list = []
+    best: dict[Pose, float] = {}
+    tie = 0
+    for p, d in sources.items():
+        best[p] = d
+        heapq.heappush(heap, (d, tie, p, None))
+        tie += 1
+    todo = set(goals) if goals is not None else None
+    w = [rules.weight(p) for p in LOCOMOTION]
+    while heap:
+        d, _t, pose, par = heapq.heappop(heap)
+        if pose in dist:
+            continue
+        dist[pose] = d
+        parent[pose] = par
+        if todo is not None:
+            todo.discard(pose)
+            if not todo:
+                break
+        for k, prim in enumerate(LOCOMOTION):
+            new, c = locomote(pose, prim)
+            if c not in tiles or new in dist:
+                continue
+            nd = d + w[k]
+            if nd < best.get(new, math.inf):
+                best[new] = nd
+                tie += 1
+                heapq.heappush(heap, (nd, tie, new, (pose, prim)))
+    return dist, parent
+
+
+def unwind(parent: Mapping[Pose, tuple | None], pose: Pose
+           ) -> tuple[Pose, list[str]]:
+    """Follow :func:`pose_distances` parents back to a source: returns
+    ``(source, primitives from it to pose)``."""
+    prims: list[str] = []
+    while parent[pose] is not None:
+        prev, prim = parent[pose]
+        prims.append(prim)
+        pose = prev
+    prims.reverse()
+    return pose, prims
+
+
+@dataclass
+class TripPlan:
+    """One trip's cheapest gait realisation for every reachable end pose.
+
+    ``ends[pose] = (cost, source_pose, primitives)``: the cheapest total
+    cost (source cost included) of reaching ``pose`` after the dropoff, the
+    source pose it starts from and the primitives (pickup and dropoff
+    included).
+    """
+
+    ends: dict[Pose, tuple[float, Pose, list[str]]]
+    rule: str | None = None
+    reason: str | None = None
+
+
+def plan_trip(tiles: Collection[Cell], sources: Mapping[Pose, float],
+              p: Cell, q: Cell, rules: BilleRules,
+              obstacles: Collection[Cell] = (),
+              layer0: tuple[dict, dict] | None = None) -> TripPlan:
+    """The two-layer search of ALGORITHMS.md §8 for one trip ``p → q``.
+
+    Layer 0: poses on ``tiles``; pickup edges at poses facing ``p`` that
+    pass the rules lead to layer 1 (poses on ``tiles ∖ {p}``); goals are
+    layer-1 poses facing ``q`` that pass the dropoff rules. Dijkstra with
+    the primitive weights (BFS order for unit weights), multi-source with
+    the given source costs, so chaining trips is an exact DP over the ≤ 4
+    end poses per trip. ``p`` must be removable (checked once by the
+    caller). ``layer0`` may pass a precomputed ``pose_distances`` result
+    for the same sources.
+    """
+    tiles = tiles if isinstance(tiles, (set, frozenset)) else set(tiles)
+    rest = set(tiles)
+    rest.discard(p)
+    picks = []
+    pick_rules = []
+    for pose in poses_facing(rest, p):
+        rule, _hard = handling_check(tiles, pose, rules, pickup=True,
+                                     check_connected=False)
+        pick_rules.append(rule)
+        if rule is None:
+            picks.append(pose)
+    if not picks:
+        if not pick_rules:
+            return TripPlan({}, "no_pose", (
+                f"no pose faces the pickup cell {list(p)} (it needs tiles "
+                f"at p-h and p-2h for some heading h)"))
+        rule = ("front_clear" if "front_clear" in pick_rules
+                else "max_neighbours")
+        return TripPlan({}, rule, _block_text(rule, "pickup", p))
+    drops = []
+    drop_rules = []
+    for pose in poses_facing(rest, q):
+        rule, _hard = handling_check(rest, pose, rules, pickup=False,
+                                     obstacles=obstacles)
+        drop_rules.append(rule)
+        if rule is None:
+            drops.append(pose)
+    if not drops:
+        if not drop_rules:
+            return TripPlan({}, "no_pose", (
+                f"no pose faces the dropoff cell {list(q)} after the pickup "
+                f"(it needs tiles at q-h and q-2h for some heading h)"))
+        rule = next(r for r in ("occupied", "obstacle", "front_clear",
+                                "max_neighbours") if r in drop_rules)
+        return TripPlan({}, rule, _block_text(rule, "dropoff", q))
+    if layer0 is None:
+        layer0 = pose_distances(tiles, sources, rules, goals=picks)
+    d0, par0 = layer0
+    wp = rules.weight(PICKUP)
+    src1 = {pose: d0[pose] + wp for pose in picks if pose in d0}
+    if not src1:
+        return TripPlan({}, "unreachable", (
+            f"no pose that can pick up {list(p)} is reachable"))
+    d1, par1 = pose_distances(rest, src1, rules, goals=drops)
+    wd = rules.weight(DROPOFF)
+    ends: dict[Pose, tuple[float, Pose, list[str]]] = {}
+    for pose in drops:
+        if pose not in d1:
+            continue
+        mid, prims1 = unwind(par1, pose)
+        src, prims0 = unwind(par0, mid)
+        ends[pose] = (d1[pose] + wd, src,
+                      [*prims0, PICKUP, *prims1, DROPOFF])
+    if not ends:
+        return TripPlan({}, "unreachable", (
+            f"no pose that can drop at {list(q)} is reachable after "
+            f"picking up {list(p)}"))
+    return TripPlan(ends)
+
+
+def _block_text(rule: str, what: str, c: Cell) -> str:
+    if rule == "front_clear":
+        return (f"front_clear blocks the {what} at {list(c)}: every pose "
+                "facing it has a tile in front of it")
+    if rule == "max_neighbours":
+        return (f"max_neighbours forbids the {what} at {list(c)} (hard "
+                "location: >= 2 occupied neighbours besides the front foot)")
+    return f"the {what} at {list(c)} is illegal ({rule})"
+
+
+@dataclass
+class ConvertResult:
+    """Outcome of :func:`convert`.
+
+    ``ok``: a gait sequence exists for the schedule's trips in order;
+    ``primitives`` then starts from ``start`` and passes
+    :func:`verify_gait`, and ``counters``/``gait_makespan`` come from that
+    verifier. Otherwise ``trip`` is the 0-based index of the first trip
+    that cannot be realised, ``trip_cells`` its (pickup, dropoff) cells,
+    ``rule`` a short code (``no_pose``, ``front_clear``,
+    ``max_neighbours``, ``unreachable``, ``abstract_invalid``, ...) and
+    ``reason`` a sentence.
+    """
+
+    ok: bool
+    primitives: list[str] = field(default_factory=list)
+    start: Pose | None = None
+    trip: int | None = None
+    trip_cells: tuple[Cell, Cell] | None = None
+    rule: str | None = None
+    reason: str | None = None
+    counters: dict[str, int] = field(default_factory=dict)
+    gait_makespan: float | None = None
+    hard_locations: int = 0
+    trips: list[tuple[Cell, Cell]] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        if not self.ok:
+            return {"ok": False, "trip": self.trip,
+                    "trip_cells": (None if self.trip_cells is None else
+                                   [list(c) for c in self.trip_cells]),
+                    "rule": self.rule, "reason": self.reason}
+        return {"ok": True, "bille": to_dict(self.start, self.primitives),
+                "gait_makespan": self.gait_makespan,
+                "hard_locations": self.hard_locations,
+                "counters": dict(self.counters)}
+
+
+def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
+                  rules: BilleRules | None = None,
+                  start: Pose | None = None) -> ConvertResult:
+    """Cheapest gait sequence performing ``trips`` (pickup, dropoff cells)
+    in order, from ``start`` (default :func:`default_pose`).
+
+    Exact: one multi-source two-layer Dijkstra per trip whose sources are
+    the previous trip's ≤ 4 end poses with their costs, i.e. a DP over end
+    poses, so the result is the cheapest over the *whole* sequence, not
+    per trip greedily. O(n log n) per trip (≤ 4n poses per layer, 8
+    successors each). The trips are validated first (pickup cell a
+    removable tile, dropoff cell empty and not an obstacle, final shape =
+    target).
+    """
+    rules = rules or BilleRules()
+    trips = [(tuple(p), tuple(q)) for p, q in trips]
+    tiles = set(instance.start)
+    try:
+        pose0 = start if start is not None else default_pose(instance)
+    except InstanceError as e:
+        if not trips and instance.start == instance.target:
+            return ConvertResult(True, [], None, counters={},
+                                 gait_makespan=0.0)
+        return ConvertResult(False, rule="no_pose", reason=str(e),
+                             trips=trips)
+    sources: dict[Pose, float] = {pose0: 0.0}
+    plans: list[TripPlan] = []
+    for k, (p, q) in enumerate(trips):
+        bad = _abstract_check(tiles, p, q, instance.obstacles)
+        if bad:
+            return ConvertResult(False, start=pose0, trip=k,
+                                 trip_cells=(p, q), rule="abstract_invalid",
+                                 reason=bad, trips=trips)
+        plan = plan_trip(tiles, sources, p, q, rules, instance.obstacles)
+        if not plan.ends:
+            return ConvertResult(False, start=pose0, trip=k,
+                                 trip_cells=(p, q), rule=plan.rule,
+                                 reason=f"trip {k} {list(p)} -> {list(q)}: "
+                                        f"{plan.reason}", trips=trips)
+        plans.append(plan)
+        sources = {pose: v[0] for pose, v in plan.ends.items()}
+        tiles.discard(p)
+        tiles.add(q)
+    if tiles != set(instance.target):
+        return ConvertResult(False, start=pose0, rule="abstract_invalid",
+                             reason="the trips do not produce the target",
+                             trips=trips)
+    prims: list[str] = []
+    if plans:
+        pose = min(sources, key=lambda s: (sources[s], s))
+        chunks = []
+        for plan in reversed(plans):
+            _c, src, seq = plan.ends[pose]
+            chunks.append(seq)
+            pose = src
+        for seq in reversed(chunks):
+            prims.extend(seq)
+    v = verify_gait(instance, pose0.back, pose0.front, prims, rules,
+                    strict_start=start is None)
+    if not v.ok:  # pragma: no cover - would be a bug in the search
+        return ConvertResult(False, prims, pose0, rule="internal",
+                             reason=f"internal error: primitive {v.index}: "
+                                    f"{v.reason}", trips=trips)
+    return ConvertResult(True, prims, pose0, counters=v.counters,
+                         gait_makespan=v.gait_makespan,
+                         hard_locations=v.hard_locations, trips=trips)
+
+
+def _abstract_check(tiles: set[Cell], p: Cell, q: Cell,
+                    obstacles: Collection[Cell]) -> str | None:
+    if p not in tiles:
+        return f"pickup of empty cell {list(p)}"
+    rest = tiles - {p}
+    if not is_connected(rest):
+        return f"pickup of cut tile {list(p)}"
+    if q in rest:
+        return f"dropoff on a tile at {list(q)}"
+    if q in obstacles:
+        return f"dropoff on obstacle {list(q)}"
+    return None
+
+
+def convert(instance: Instance, schedule: Schedule,
+            rules: BilleRules | None = None) -> ConvertResult:
+    """Convert an abstract schedule into the cheapest Bill-E primitive
+    sequence with the same pickups and dropoffs in the same order
+    (ALGORITHMS.md §8). The abstract walks are dropped; the schedule is
+    replayed by the independent verifier first. See :func:`convert_trips`.
+    """
+    v = verify(instance, schedule)
+    if not v.ok:
+        return ConvertResult(False, rule="abstract_invalid", reason=(
+            f"abstract schedule invalid at operation {v.index}: "
+            f"{v.reason}"))
+    return convert_trips(instance, schedule.trips(), rules)
+
+
+# ---------------------------------------------------------------- bounds
+def trip_lower_bound(d: int) -> int:
+    """Fewest primitives of one trip over ``d = |p − q|₁`` [P]:
+    ``0`` if ``d = 0``, else ``2 + max(1, d − 3) = max(3, d − 1)``.
+
+    *Proof.* Each locomotion primitive moves the midpoint ``m = (b+f)/2``
+    by exactly 1 in L1 (check the table: forward/backward move it by
+    ``h``; a front swing by ``(R(h) − h)/2``; forward+swing by
+    ``(h + R(h))/2``; a turn by ``−h``). At the pickup ``m = p − 1.5h₁``,
+    at the dropoff ``m = q − 1.5h₂``, and ``|1.5(h₁ − h₂)|₁ ≤ 3``, so ≥
+    ``d − 3`` locomotion primitives lie between them; ≥ 1 as the gripper
+    cell must change. This is at least §8's front-foot bound
+    ``2 + ⌈(d−2)/2⌉``.
+    """
+    return 0 if d == 0 else max(3, d - 1)
+
+
+def chain_bound(d: int) -> int:
+    """The metric closure of :func:`trip_lower_bound` [P]: the fewest
+    primitives with which *any* chain of trips can carry one tile ``d``
+    cells: ``min_{k ≥ 1} max(3k, d − k)`` (0 at ``d = 0``).
+
+    A chain of k trips with lengths ``d_i``, ``Σ d_i ≥ d``, costs
+    ``Σ max(3, d_i − 1) ≥ max(3k, d − k)``, and the value is attained for
+    lengths in Z. The closure is non-decreasing and subadditive, hence a
+    metric on Z², so the matching argument of ALGORITHMS.md §6 carries
+    over. ``trip_lower_bound`` itself is *not* a metric (two trips of 10
+    cost ≥ 18 < 19 for one of 20): relays are cheaper per cell.
+    """
+    if d <= 0:
+        return 0
+    k0 = max(1, d // 4)
+    return min(max(3 * k, d - k) for k in (k0, k0 + 1) if k >= 1)
+
+
+def carry_bound(m2: Cell, t: Cell) -> int:
+    """Fewest primitives to finish a carried tile's chain at ``t`` from a
+    pose with doubled midpoint ``m2 = b + f`` (so ``m = m2/2``) [P].
+
+    The first dropoff at ``q₁`` needs ≥ ``max(0, |m − q₁| − 1.5)``
+    locomotion primitives plus the dropoff, then the chain ``q₁ → t``
+    costs ≥ ``chain_bound``. With ``D = max(0, |m − t| − 1.5)`` (an
+    integer) the minimum over the split is ``1 + min(D, chain_bound(D))``:
+    ``D − d₂ + chain_bound(d₂)`` is non-increasing in ``d₂ ≥ 1`` because
+    ``chain_bound`` grows by at most 1 per cell.
+    """
+    dd = abs(m2[0] - 2 * t[0]) + abs(m2[1] - 2 * t[1])  # 2|m − t|, odd
+    d = max(0, (dd - 3) // 2)
+    return 1 + min(d, chain_bound(d))
+
+
+@dataclass
+class BilleSolveResult:
+    """Outcome of a gait-aware algorithm (exact A* or the gait planner).
+
+    ``primitives`` start from ``start`` and pass :func:`verify_gait`
+    whenever ``status`` is ``optimal``/``feasible``; ``cost`` is their
+    weighted sum and ``counters`` the verifier's counters (never the
+    planner's). ``lower_bound`` is a proven bound under the same weights.
+    ``trips`` are the (pickup, dropoff) cells in order.
+    """
+
+    algorithm: str
+    instance: str
+    status: Status
+    primitives: list[str] | None = None
+    start: Pose | None = None
+    cost: float | None = None
+    lower_bound: float | None = None
+    counters: dict[str, int] | None = None
+    trips: list[tuple[Cell, Cell]] = field(default_factory=list)
+    runtime_s: float = 0.0
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def optimal(self) -> bool:
+        return self.status == Status.OPTIMAL
+
+    @property
+    def has_schedule(self) -> bool:
+        return self.primitives is not None
+
+
+def trips_of(pose: Pose, primitives: Iterable[str]
+             ) -> list[tuple[Cell, Cell]]:
+    """The (pickup, dropoff) cells of a primitive sequence from ``pose``
+    (no legality check)."""
+    out = []
+    src: Cell | None = None
+    for prim in primitives:
+        if prim in LOCOMOTION:
+            pose = locomote(pose, prim)[0]
+        elif prim == PICKUP:
+            src = pose.target
+        elif prim == DROPOFF and src is not None:
+            out.append((src, pose.target))
+            src = None
+    return out
+
+
+def infeasibility_certificate(instance: Instance,
+                              rules: BilleRules | None = None
+                              ) -> str | None:
+    """A cheap proof that no primitive sequence solves ``instance`` [P],
+    or ``None`` when these necessary conditions hold:
+
+    - *first pickup*: some removable start tile ``p`` can be picked up
+      under ``rules`` from a pose facing it that is reachable from the
+      start pose by locomotion on S (nothing changes before the first
+      pickup);
+    - *last dropoff*: the last handling primitive is a dropoff producing T,
+      so some ``q ∈ T`` with ``T ∖ {q}`` connected has a facing pose on
+      ``T ∖ {q}`` that passes the dropoff rules (there, ``q+h ∉ T``).
+
+    Only meaningful when ``S ≠ T``.
+    """
+    rules = rules or BilleRules()
+    if instance.start == instance.target:
+        return None
+    try:
+        pose0 = default_pose(instance)
+    except InstanceError as e:
+        return str(e)
+    start = set(instance.start)
+    dist, _par = pose_distances(start, {pose0: 0.0}, rules)
+    first = False
+    for pose in dist:
+        p = pose.target
+        if p in start and handling_check(start, pose, rules,
+                                         pickup=True)[0] is None:
+            first = True
+            break
+    if not first:
+        return ("no first pickup: no start tile can be lifted from a pose "
+                "reachable from the start pose")
+    target = set(instance.target)
+    for q in target:
+        rest = target - {q}
+        if not is_connected(rest):
+            continue
+        for pose in poses_facing(rest, q):
+            if handling_check(rest, pose, rules, pickup=False,
+                              obstacles=instance.obstacles)[0] is None:
+                return None
+    return ("no last dropoff: no target cell q can be filled last (needs "
+            "tiles at q-h, q-2h of T minus q and the rules to pass)")

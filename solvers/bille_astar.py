@@ -1,0 +1,256 @@
+"""Exact gait-aware A* for tiny instances (ALGORITHMS.md §8, idea 3).
+
+States are ``(tiles, back, front, carrying)``; edges are the ten Bill-E
+primitives of :mod:`instances.bille` under the given rules and weights. The
+goal is ``tiles = T`` and not carrying (the end pose is free).
+
+Heuristic [P]: a minimum matching from the misplaced tiles (and the carried
+tile, if any) to the empty target cells under the gait chain metric
+:func:`instances.bille.chain_bound` (the carried tile uses
+:func:`instances.bille.carry_bound` from the current pose). It counts
+primitives; under weights it is scaled by the smallest primitive weight, so
+it stays admissible. Nodes are reopened when a cheaper path appears, so the
+first goal popped is optimal for any admissible heuristic.
+
+The search is over Z² (no region) unless ``margin`` is given; then tiles
+may only occupy ``bbox(S ∪ T)`` grown by ``margin`` and "optimal" and
+"infeasible" hold within that region only (``meta["region"]``). A gait
+state space without any legal pickup is finite, so e.g. ``n = 2`` is proved
+infeasible; :func:`instances.bille.infeasibility_certificate` (no possible
+first pickup or last dropoff) is checked first.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from typing import Any
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from instances.bille import (
+    DROPOFF,
+    LOCOMOTION,
+    PICKUP,
+    PRIMITIVES,
+    BilleRules,
+    BilleSolveResult,
+    Pose,
+    carry_bound,
+    chain_bound,
+    default_pose,
+    handling_check,
+    infeasibility_certificate,
+    locomote,
+    trips_of,
+    verify_gait,
+    zero_counters,
+)
+from instances.geometry import Cell, bounding_box
+from instances.instance import Instance, InstanceError
+from instances.result import Status
+
+State = tuple[frozenset[Cell], Pose, bool]
+
+
+class GaitBound:
+    """The matching bound of the module docstring, as a callable
+    ``(tiles, pose, carrying) -> float``, cached on (tiles, midpoint if
+    carrying). ``scale`` is the smallest primitive weight."""
+
+    def __init__(self, target: frozenset[Cell], scale: float):
+        self.target = target
+        self.scale = scale
+        self.cache: dict[tuple, float] = {}
+
+    def __call__(self, tiles: frozenset[Cell], pose: Pose,
+                 carrying: bool) -> float:
+        if self.scale == 0:
+            return 0.0
+        m2 = ((pose.back[0] + pose.front[0], pose.back[1] + pose.front[1])
+              if carrying else None)
+        key = (tiles, m2)
+        v = self.cache.get(key)
+        if v is None:
+            v = self.scale * self.unit(tiles, m2)
+            self.cache[key] = v
+        return v
+
+    def unit(self, tiles: frozenset[Cell], m2: Cell | None) -> int:
+        out = [c for c in tiles if c not in self.target]
+        into = [c for c in self.target if c not in tiles]
+        if not into:
+            return 0
+        rows = [[chain_bound(abs(s[0] - t[0]) + abs(s[1] - t[1]))
+                 for t in into] for s in out]
+        if m2 is not None:
+            rows.append([carry_bound(m2, t) for t in into])
+        cost = np.array(rows, dtype=float)
+        r, c = linear_sum_assignment(cost)
+        return int(cost[r, c].sum())
+
+
+def bille_astar(instance: Instance, *, cost: Any = None,
+                rules: BilleRules | None = None,
+                time_limit: float | None = None,
+                max_states: int = 500_000, margin: int | None = None,
+                seed: int = 0) -> BilleSolveResult:
+    """Gait-optimal primitive sequence by A*.
+
+    Parameters
+    ----------
+    instance : Instance
+    cost : ignored
+        Accepted for the common call shape; the gait cost model is
+        ``rules.weights``.
+    rules : BilleRules, default ``BilleRules()``
+    time_limit : float, optional
+        Seconds; on expiry the status is ``timeout`` (no schedule).
+    max_states : int
+        Expansion cap; on reaching it the status is ``timeout``.
+    margin : int, optional
+        Restrict tiles to ``bbox(S ∪ T)`` grown by ``margin`` (see module
+        docstring); ``None`` searches Z².
+
+    Returns
+    -------
+    BilleSolveResult
+        ``optimal`` with the primitives, ``infeasible`` when the reachable
+        state space is exhausted (within the region if one is set), or
+        ``timeout``.
+    """
+    t0 = time.perf_counter()
+    rules = rules or BilleRules()
+    name = instance.name
+    res = BilleSolveResult("bille_astar", name, Status.FAILED,
+                           meta={"rules": rules.to_dict()})
+    if margin is not None:
+        res.meta["region"] = f"bbox(S u T) + {margin}"
+    if instance.start == instance.target:
+        res.status, res.primitives, res.cost = Status.OPTIMAL, [], 0.0
+        res.lower_bound = 0.0
+        res.counters = zero_counters()
+        return _done(res, t0)
+    try:
+        pose0 = default_pose(instance)
+    except InstanceError as e:
+        res.status = Status.INFEASIBLE
+        res.meta["reason"] = str(e)
+        return _done(res, t0)
+    res.start = pose0
+    cert = infeasibility_certificate(instance, rules)
+    if cert is not None:
+        res.status = Status.INFEASIBLE
+        res.meta["reason"] = f"gait_infeasible: {cert}"
+        res.meta["expanded"] = 0
+        return _done(res, t0)
+    target = frozenset(instance.target)
+    obstacles = frozenset(instance.obstacles)
+    if margin is not None:
+        x0, y0, x1, y1 = bounding_box(instance.start | instance.target)
+        x0, y0, x1, y1 = x0 - margin, y0 - margin, x1 + margin, y1 + margin
+
+        def inside(c: Cell) -> bool:
+            return x0 <= c[0] <= x1 and y0 <= c[1] <= y1
+    else:
+        def inside(c: Cell) -> bool:
+            return True
+    wmin = min(rules.weight(p) for p in PRIMITIVES)
+    heur = GaitBound(target, wmin)
+    wl = [rules.weight(p) for p in LOCOMOTION]
+    wp, wd = rules.weight(PICKUP), rules.weight(DROPOFF)
+
+    start: State = (frozenset(instance.start), pose0, False)
+    h0 = heur(*start)
+    res.lower_bound = h0
+    g: dict[State, float] = {start: 0.0}
+    parent: dict[State, tuple[State, str] | None] = {start: None}
+    tie = itertools.count()
+    heap = [(h0, 0.0, next(tie), start)]
+    expanded = 0
+    while heap:
+        f, neg_g, _t, state = heapq.heappop(heap)
+        gs = -neg_g
+        if gs > g[state]:
+            continue
+        tiles, pose, carrying = state
+        if not carrying and tiles == target:
+            prims = _unwind(parent, state)
+            v = verify_gait(instance, pose0.back, pose0.front, prims, rules)
+            if not v.ok:  # pragma: no cover - a bug in the search
+                res.meta["reason"] = (f"internal error: primitive {v.index}:"
+                                      f" {v.reason}")
+                return _done(res, t0)
+            res.status = Status.OPTIMAL
+            res.primitives = prims
+            res.cost = v.gait_makespan
+            res.lower_bound = v.gait_makespan
+            res.counters = v.counters
+            res.trips = trips_of(pose0, prims)
+            res.meta["expanded"] = expanded
+            return _done(res, t0)
+        expanded += 1
+        if expanded > max_states or (
+                time_limit is not None and expanded % 256 == 0
+                and time.perf_counter() - t0 > time_limit):
+            res.status = Status.TIMEOUT
+            res.lower_bound = max(h0, f) if h0 is not None else f
+            res.meta["reason"] = ("state limit" if expanded > max_states
+                                  else "time limit")
+            res.meta["expanded"] = expanded
+            return _done(res, t0)
+        succ: list[tuple[str, State, float]] = []
+        for k, prim in enumerate(LOCOMOTION):
+            new, c = locomote(pose, prim)
+            if c in tiles:
+                succ.append((prim, (tiles, new, carrying), wl[k]))
+        q = pose.target
+        if not carrying:
+            if q in tiles and handling_check(tiles, pose, rules,
+                                             pickup=True)[0] is None:
+                succ.append((PICKUP, (tiles - {q}, pose, True), wp))
+        elif inside(q) and handling_check(
+                tiles, pose, rules, pickup=False,
+                obstacles=obstacles)[0] is None:
+            succ.append((DROPOFF, (tiles | {q}, pose, False), wd))
+        for prim, nxt, w in succ:
+            ng = gs + w
+            if ng < g.get(nxt, float("inf")):
+                g[nxt] = ng
+                parent[nxt] = (state, prim)
+                heapq.heappush(heap, (ng + heur(*nxt), -ng, next(tie), nxt))
+    res.status = Status.INFEASIBLE
+    res.lower_bound = None
+    res.meta["reason"] = ("gait_infeasible: no primitive sequence reaches "
+                          "the target" + ("" if margin is None else
+                                          " within the region"))
+    res.meta["expanded"] = expanded
+    return _done(res, t0)
+
+
+def _unwind(parent: dict, state: State) -> list[str]:
+    prims = []
+    while parent[state] is not None:
+        state, prim = parent[state]
+        prims.append(prim)
+    prims.reverse()
+    return prims
+
+
+def _done(res: BilleSolveResult, t0: float) -> BilleSolveResult:
+    res.runtime_s = time.perf_counter() - t0
+    return res
+
+
+def gait_lower_bound(instance: Instance,
+                     rules: BilleRules | None = None) -> float:
+    """The root heuristic of :func:`bille_astar`: a proven lower bound on
+    the gait makespan under ``rules.weights`` [P] (module docstring)."""
+    rules = rules or BilleRules()
+    if instance.start == instance.target:
+        return 0.0
+    wmin = min(rules.weight(p) for p in PRIMITIVES)
+    bound = GaitBound(frozenset(instance.target), wmin)
+    return bound(frozenset(instance.start), Pose((0, 0), (1, 0)), False)

@@ -1,0 +1,654 @@
+"""The Bill-E gait model: primitives, rules, gait verifier, converter,
+exact gait A* (against a plain search written here) and the gait planner.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import random
+
+import pytest
+
+from heuristics.bille_plan import bille_plan
+from heuristics.builder import Builder
+from instances import Instance, InstanceError, Schedule, Status
+from instances.bille import (
+    LOCOMOTION,
+    PRIMITIVES,
+    BilleRules,
+    Pose,
+    carry_bound,
+    chain_bound,
+    convert,
+    convert_trips,
+    default_pose,
+    from_dict,
+    handling_check,
+    infeasibility_certificate,
+    locomote,
+    poses_facing,
+    to_dict,
+    trip_lower_bound,
+    verify_gait,
+)
+from instances.config import is_connected
+from instances.geometry import manhattan
+from solvers.bfs import bfs_search
+from solvers.bille_astar import bille_astar, gait_lower_bound
+from tests.shapes import random_instance
+
+B, F = (0, 0), (1, 0)  # the standard test pose, heading +x
+
+# Hand table (independent of the code): where each primitive puts the
+# feet from back (0,0), front (1,0), and the cell that needs a tile.
+TABLE = {
+    "forward": (((1, 0), (2, 0)), (2, 0)),
+    "backward": (((-1, 0), (0, 0)), (-1, 0)),
+    "front_cw": (((0, 0), (0, -1)), (0, -1)),
+    "front_ccw": (((0, 0), (0, 1)), (0, 1)),
+    "forward_cw": (((1, 0), (1, -1)), (1, -1)),
+    "forward_ccw": (((1, 0), (1, 1)), (1, 1)),
+    "turn_cw": (((0, 0), (-1, 0)), (-1, 0)),
+    "turn_ccw": (((0, 0), (-1, 0)), (-1, 0)),
+}
+
+
+def inst(start, target=None, pose=(B, F), obstacles=(), robot=None):
+    start = frozenset(start)
+    target = start if target is None else frozenset(target)
+    bille = None if pose is None else {"back": pose[0], "front": pose[1]}
+    robot = robot if robot is not None else (
+        pose[0] if pose is not None else None)
+    return Instance(start, target, robot, obstacles=frozenset(obstacles),
+                    bille=bille)
+
+
+def run(instance, prims, rules=None):
+    p = default_pose(instance)
+    return verify_gait(instance, p.back, p.front, prims, rules)
+
+
+# ------------------------------------------------------------ primitives
+@pytest.mark.parametrize("prim", LOCOMOTION)
+def test_locomotion_table(prim):
+    (nb, nf), need = TABLE[prim]
+    assert locomote(Pose(B, F), prim) == (Pose(nb, nf), need)
+    ok = run(inst({B, F, need}), [prim])
+    assert ok.ok and ok.counters[prim] == 1 and ok.gait_makespan == 1
+    other = next(c for c in ((0, 1), (1, 1), (0, -1), (2, 0))
+                 if c != need)
+    bad = run(inst({B, F, other}), [prim])
+    assert not bad.ok and bad.index == 0
+    assert prim in bad.reason and str(list(need)) in bad.reason
+
+
+def test_rotation_directions():
+    # Heading +y: clockwise points to +x, counter-clockwise to −x.
+    p = Pose((0, 0), (0, 1))
+    assert locomote(p, "front_cw")[0] == Pose((0, 0), (1, 0))
+    assert locomote(p, "front_ccw")[0] == Pose((0, 0), (-1, 0))
+    assert locomote(p, "forward_cw")[0] == Pose((0, 1), (1, 1))
+    assert locomote(p, "turn_ccw")[0] == Pose((0, 0), (0, -1))
+
+
+def test_midpoint_moves_by_one():
+    # The fact behind trip_lower_bound: every locomotion primitive moves
+    # b + f by exactly 2 in L1.
+    for h in ((1, 0), (0, 1), (-1, 0), (0, -1)):
+        p = Pose((0, 0), h)
+        for prim in LOCOMOTION:
+            q = locomote(p, prim)[0]
+            m0 = (p.back[0] + p.front[0], p.back[1] + p.front[1])
+            m1 = (q.back[0] + q.front[0], q.back[1] + q.front[1])
+            assert manhattan(m0, m1) == 2
+            assert manhattan(q.back, q.front) == 1
+
+
+def test_pickup_dropoff_and_weights():
+    line = {(0, 0), (1, 0), (2, 0)}
+    v = run(inst(line), ["pickup", "dropoff"])
+    assert v.ok and v.counters["pickup"] == v.counters["dropoff"] == 1
+    assert v.counters["pairs"] == 1 and v.gait_makespan == 2
+    w = run(inst(line), ["pickup", "dropoff"],
+            BilleRules(weights={"pickup": 5, "dropoff": 0.5}))
+    assert w.gait_makespan == 5.5
+    with pytest.raises(ValueError):
+        BilleRules(weights={"jump": 1})
+    with pytest.raises(ValueError):
+        BilleRules(weights={"forward": -1})
+
+
+def test_default_pose_order_and_override():
+    # +x first, then +y, −x, −y.
+    s = {(0, 0), (0, 1), (-1, 0), (0, -1)}
+    i = Instance(frozenset(s), frozenset(s), (0, 0))
+    assert default_pose(i) == Pose((0, 0), (0, 1))
+    i2 = Instance(frozenset(s), frozenset(s), (0, 0),
+                  bille={"back": (0, 0), "front": (-1, 0)})
+    assert default_pose(i2) == Pose((0, 0), (-1, 0))
+    with pytest.raises(InstanceError):
+        default_pose(Instance(frozenset({(0, 0)}), frozenset({(0, 0)})))
+
+
+# ------------------------------------------------------------ rules
+def test_front_clear_and_hard_pickup():
+    strip = {(x, y) for x in range(4) for y in range(2)}
+    pose = Pose(B, F)  # gripper cell (2,0), tile in front at (3,0)
+    assert handling_check(strip, pose, BilleRules(), pickup=True) == (
+        "front_clear", True)
+    loose = BilleRules(front_clear=False)
+    assert handling_check(strip, pose, loose, pickup=True) == (None, True)
+    strict = BilleRules(front_clear=False, max_neighbours=True)
+    assert handling_check(strip, pose, strict, pickup=True)[0] == (
+        "max_neighbours")
+    line = {(0, 0), (1, 0), (2, 0)}
+    assert handling_check(line, pose, strict, pickup=True) == (None, False)
+    # verifier: blocked at index 0 by default, allowed without the rule
+    v = run(inst(strip), ["pickup", "dropoff"])
+    assert not v.ok and v.index == 0 and "front_clear" in v.reason
+    v = run(inst(strip), ["pickup", "dropoff"], loose)
+    assert v.ok and v.hard_locations == 2  # counted, not forbidden
+    v = run(inst(strip), ["pickup", "dropoff"], strict)
+    assert not v.ok and v.index == 0 and "max_neighbours" in v.reason
+
+
+def test_hard_counted_vs_forbidden_in_block():
+    block = {(x, y) for x in range(3) for y in range(3)}
+    pose = ((0, 1), (1, 1))  # faces (2,1): neighbours (2,0), (2,2)
+    v = run(inst(block, pose=pose), ["pickup", "dropoff"])
+    assert v.ok and v.hard_locations == 2 and v.hard_cells[0] == (0, (2, 1))
+    v = run(inst(block, pose=pose), ["pickup", "dropoff"],
+            BilleRules(max_neighbours=True))
+    assert not v.ok and v.index == 0
+
+
+def test_l_corner_leaf_cannot_be_picked():
+    s = {(0, 0), (1, 0), (2, 0), (2, 1)}  # (2,1) is an L-corner leaf
+    t = {(-1, 0), (0, 0), (1, 0), (2, 0)}
+    assert poses_facing(s - {(2, 1)}, (2, 1)) == []
+    i = Instance(frozenset(s), frozenset(t), (0, 0))
+    b = Builder(s, (0, 0))
+    b.transfer((2, 1), (-1, 0))
+    r = convert(i, b.schedule())
+    assert not r.ok and r.trip == 0 and r.rule == "no_pose"
+    assert r.trip_cells == ((2, 1), (-1, 0)) and "[2, 1]" in r.reason
+    # the straight end (0,0) can be picked front-on: heading −x
+    assert poses_facing(s - {(0, 0)}, (0, 0)) == [Pose((2, 0), (1, 0))]
+    # and the exact solver proves the instance gait-infeasible
+    assert bille_astar(i).status == Status.INFEASIBLE
+
+
+def _notch():
+    row = {(x, 1) for x in range(-1, 4)}
+    s = row | {(-1, 0), (0, 0), (2, 0), (3, 0), (4, 1)}
+    t = (s - {(4, 1)}) | {(1, 0)}
+    b = Builder(s, (3, 1))
+    b.transfer((4, 1), (1, 0))
+    return Instance(frozenset(s), frozenset(t), (3, 1)), b.schedule()
+
+
+def test_notch_between_collinear_tiles():
+    i, sched = _notch()
+    assert default_pose(i) == Pose((3, 1), (4, 1))
+    r = convert(i, sched)
+    assert not r.ok and r.trip == 0 and r.rule == "front_clear"
+    assert "dropoff" in r.reason and "[1, 0]" in r.reason
+    loose = BilleRules(front_clear=False)
+    r = convert(i, sched, loose)
+    assert r.ok and r.hard_locations == 1
+    v = verify_gait(i, r.start.back, r.start.front, r.primitives, loose)
+    assert v.ok and v.gait_makespan == r.gait_makespan
+    r = convert(i, sched, BilleRules(front_clear=False, max_neighbours=True))
+    assert not r.ok and r.rule == "max_neighbours"
+
+
+# ------------------------------------------------------------ verifier
+L_SHAPE = {(0, 0), (1, 0), (2, 0), (0, 1), (0, 2)}
+
+
+@pytest.mark.parametrize("prims, index, phrase", [
+    (["pickup", "pickup"], 1, "while carrying"),
+    (["pickup", "front_ccw", "pickup"], 2, "while carrying"),
+    (["pickup", "front_ccw", "dropoff"], 2, "dropoff on a tile"),
+    (["dropoff"], 0, "while not carrying"),
+    (["pickup", "dropoff", "dropoff"], 2, "while not carrying"),
+    (["pickup", "forward"], 1, "forward needs a tile at [2, 0]"),
+    (["front_ccw", "pickup", "hop"], 2, "unknown primitive"),
+    (["pickup"], 1, "ends while carrying"),
+    (["forward_cw"], 0, "needs a tile"),
+])
+def test_verifier_rejects_at_index(prims, index, phrase):
+    v = run(inst(L_SHAPE), prims)
+    assert not v.ok and v.index == index and phrase in v.reason
+
+
+def test_verifier_more_rejections():
+    # pickup of an empty cell
+    v = run(inst({(0, 0), (1, 0), (1, 1)}), ["pickup"])
+    assert not v.ok and v.index == 0 and "empty" in v.reason
+    # cut tile (front_clear off so that the connectivity test is reached)
+    line = {(0, 0), (1, 0), (2, 0), (3, 0)}
+    v = run(inst(line), ["pickup"], BilleRules(front_clear=False))
+    assert not v.ok and v.index == 0 and "cut tile" in v.reason
+    # obstacle
+    s = {(0, 0), (1, 0), (2, 0), (0, 1)}
+    v = run(inst(s, obstacles={(0, 2)}), ["pickup", "front_ccw", "dropoff"])
+    assert not v.ok and v.index == 2 and "obstacle" in v.reason
+    # final shape
+    v = run(inst(L_SHAPE, L_SHAPE - {(2, 0)} | {(1, 1)}), ["forward"])
+    assert not v.ok and v.index == 1 and "final shape" in v.reason
+    # start pose must be the instance's
+    i = inst(L_SHAPE)
+    v = verify_gait(i, (1, 0), (0, 0), [])
+    assert not v.ok and "start pose" in v.reason
+    v = verify_gait(i, (1, 0), (0, 0), [], strict_start=False)
+    assert v.ok
+    # a legal one: pick (2,0), turn to face (0,2) and put it there? No:
+    # (0,2) is a tile; put it back instead, then walk.
+    v = run(inst(L_SHAPE), ["pickup", "dropoff", "front_ccw"])
+    assert v.ok and v.counters["locomotion"] == 1
+
+
+def test_json_block_roundtrip():
+    d = to_dict(Pose((0, 0), (1, 0)), ["forward", "pickup"])
+    assert d == {"back": [0, 0], "front": [1, 0],
+                 "primitives": ["forward", "pickup"]}
+    assert from_dict(d) == (Pose((0, 0), (1, 0)), ["forward", "pickup"])
+    for bad in ({"back": [0, 0], "front": [1, 0]},
+                {"back": [0, 0], "front": [1, 0], "primitives": ["fly"]},
+                {"back": [0, 0.5], "front": [1, 0], "primitives": []}):
+        with pytest.raises(InstanceError):
+            from_dict(bad)
+
+
+# ------------------------------------------------------------ bounds
+def test_gait_metric_bounds():
+    for d in range(60):
+        assert chain_bound(d) <= trip_lower_bound(d)
+        assert chain_bound(d) == min(
+            [max(3 * k, d - k) for k in range(1, d + 2)]) if d else True
+        assert chain_bound(d) >= (2 + -(-(d - 2) // 2) if d >= 2 else
+                                  3 * (d == 1))  # at least §8's bound
+        for e in range(60):
+            assert chain_bound(d) + chain_bound(e) >= chain_bound(d + e)
+        assert chain_bound(d + 1) >= chain_bound(d)
+    # trip_lower_bound itself is not a metric (relays are cheaper)
+    assert trip_lower_bound(10) * 2 < trip_lower_bound(20)
+    # carried tile: facing the target directly costs exactly 1 (dropoff)
+    assert carry_bound((1, 0), (2, 0)) == 1  # b=(0,0), f=(1,0), q=(2,0)
+
+
+# ------------------------------------------------------------ plain search
+_MOVES = {  # independent table: name -> (new back, new front) as lambdas
+    "forward": lambda b, f, h, cw, ccw: (f, _add(f, h)),
+    "backward": lambda b, f, h, cw, ccw: (_sub(b, h), b),
+    "front_cw": lambda b, f, h, cw, ccw: (b, _add(b, cw)),
+    "front_ccw": lambda b, f, h, cw, ccw: (b, _add(b, ccw)),
+    "forward_cw": lambda b, f, h, cw, ccw: (f, _add(f, cw)),
+    "forward_ccw": lambda b, f, h, cw, ccw: (f, _add(f, ccw)),
+    "turn_cw": lambda b, f, h, cw, ccw: (b, _sub(b, h)),
+    "turn_ccw": lambda b, f, h, cw, ccw: (b, _sub(b, h)),
+}
+
+
+def _add(a, b):
+    return (a[0] + b[0], a[1] + b[1])
+
+
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1])
+
+
+def _handle_ok(tiles, b, f, q, h, front_clear, max_nb, pickup):
+    if _add(q, h) in tiles and front_clear:
+        return False
+    occ = sum(1 for d in ((1, 0), (0, 1), (-1, 0), (0, -1))
+              if _add(q, d) != f and _add(q, d) in tiles)
+    if max_nb and occ >= 2:
+        return False
+    return not pickup or is_connected(tiles - {q})
+
+
+def plain_search(instance, rules=None, max_states=200_000):
+    """Uniform-cost search over (tiles, b, f, carrying); no heuristic."""
+    rules = rules or BilleRules()
+    p0 = default_pose(instance)
+    start = (frozenset(instance.start), p0.back, p0.front, False)
+    goal = frozenset(instance.target)
+    best = {start: 0.0}
+    heap = [(0.0, 0, start)]
+    tick = itertools.count(1)
+    done = set()
+    while heap:
+        g, _, s = heapq.heappop(heap)
+        if s in done:
+            continue
+        done.add(s)
+        tiles, b, f, carrying = s
+        if not carrying and tiles == goal:
+            return g
+        if len(done) > max_states:
+            return "limit"
+        h = _sub(f, b)
+        cw, ccw = (h[1], -h[0]), (-h[1], h[0])
+        nxt = []
+        for name, mv in _MOVES.items():
+            nb, nf = mv(b, f, h, cw, ccw)
+            landing = nf if nb in (b, f) else nb
+            if landing in tiles:
+                nxt.append((rules.weight(name), (tiles, nb, nf, carrying)))
+        q = _add(f, h)
+        fc, mx = rules.front_clear, rules.max_neighbours
+        if not carrying and q in tiles and _handle_ok(
+                tiles, b, f, q, h, fc, mx, True):
+            nxt.append((rules.weight("pickup"),
+                        (tiles - {q}, b, f, True)))
+        if carrying and q not in tiles and _handle_ok(
+                tiles, b, f, q, h, fc, mx, False):
+            nxt.append((rules.weight("dropoff"),
+                        (tiles | {q}, b, f, False)))
+        for w, t in nxt:
+            if g + w < best.get(t, float("inf")):
+                best[t] = g + w
+                heapq.heappush(heap, (g + w, next(tick), t))
+    return None  # exhausted: infeasible
+
+
+LINE6 = Instance(frozenset((x, 0) for x in range(6)),
+                 frozenset((x, 0) for x in range(-1, 5)))
+
+
+def _blk(w, h, dx=0, dy=0):
+    return {(x + dx, y + dy) for x in range(w) for y in range(h)}
+
+
+def _pair(s, t):
+    return Instance(frozenset(s), frozenset(t))
+
+
+#: Tiny gait-feasible cases (2-thick shapes; thin ones rarely are).
+FEASIBLE = [
+    LINE6,
+    _pair(_blk(3, 2), _blk(3, 2, 1, 0)),
+    _pair(_blk(3, 2), _blk(3, 2, 0, 1)),
+    _pair(_blk(3, 2), _blk(3, 2) - {(0, 1)} | {(3, 0)}),
+    _pair(_blk(4, 2), _blk(4, 2) - {(3, 1)} | {(4, 0)}),
+    _pair({(x, 0) for x in range(5)}, {(x, 0) for x in range(-2, 3)}),
+]
+
+
+def _tiny_cases():
+    cases = [*FEASIBLE,
+             _pair({(0, 0), (1, 0)}, {(0, 1), (1, 1)}),
+             _pair(_blk(3, 1) | {(1, 1), (1, 2)},
+                   _blk(3, 1) | {(1, 1), (1, -1)})]
+    rng = random.Random(7)
+    for _ in range(8):
+        cases.append(random_instance(rng.choice((3, 4, 5)), rng))
+    return cases
+
+
+def test_astar_equals_plain_search():
+    feasible = 0
+    for i in _tiny_cases():
+        want = plain_search(i, max_states=20_000)
+        if want == "limit":
+            continue
+        got = bille_astar(i, max_states=30_000)
+        if want is None:
+            assert got.status == Status.INFEASIBLE, i.name
+        else:
+            feasible += 1
+            assert got.status == Status.OPTIMAL and got.cost == want
+            assert gait_lower_bound(i) <= want
+            v = verify_gait(i, got.start.back, got.start.front,
+                            got.primitives)
+            assert v.ok and v.gait_makespan == want
+    assert feasible >= len(FEASIBLE)
+
+
+def test_astar_weighted_and_rules_equal_plain_search():
+    w = BilleRules(weights={"turn_cw": 3, "turn_ccw": 0.5, "pickup": 2,
+                            "backward": 2})
+    for rules in (w, BilleRules(front_clear=False),
+                  BilleRules(front_clear=False, max_neighbours=True)):
+        for i in FEASIBLE[:4]:
+            want = plain_search(i, rules, max_states=30_000)
+            assert want != "limit"
+            got = bille_astar(i, rules=rules, max_states=30_000)
+            if want is None:
+                assert got.status == Status.INFEASIBLE
+            else:
+                assert got.status == Status.OPTIMAL
+                assert got.cost == pytest.approx(want)
+
+
+def test_gait_can_beat_abstract_optimum():
+    """Counterexample to "gait makespan ≥ abstract makespan": shifting a
+    line by one. The abstract robot must walk to the far end and back (10
+    operations); Bill-E walks 3 forward, picks, walks 2 backward and turns
+    (the turn moves the gripper 2 cells), then drops: 8 primitives."""
+    abstract = bfs_search(LINE6)
+    gait = bille_astar(LINE6)
+    assert abstract is not None and gait.status == Status.OPTIMAL
+    assert gait.cost < abstract[0]
+    conv = convert(LINE6, abstract[1])
+    assert conv.ok and conv.gait_makespan < abstract[0]
+
+
+# ------------------------------------------------------------ converter
+def fixed_order_search(instance, trips, rules=None):
+    """Plain search over (trip index, carrying, b, f) for given trips."""
+    rules = rules or BilleRules()
+    configs = [frozenset(instance.start)]
+    for p, q in trips:
+        configs.append((configs[-1] - {p}) | {q})
+    p0 = default_pose(instance)
+    start = (0, False, p0.back, p0.front)
+    best = {start: 0.0}
+    heap = [(0.0, 0, start)]
+    tick = itertools.count(1)
+    done = set()
+    while heap:
+        g, _, s = heapq.heappop(heap)
+        if s in done:
+            continue
+        done.add(s)
+        k, carrying, b, f = s
+        if k == len(trips):
+            return g
+        tiles = configs[k] - {trips[k][0]} if carrying else configs[k]
+        h = _sub(f, b)
+        cw, ccw = (h[1], -h[0]), (-h[1], h[0])
+        nxt = []
+        for name, mv in _MOVES.items():
+            nb, nf = mv(b, f, h, cw, ccw)
+            landing = nf if nb in (b, f) else nb
+            if landing in tiles:
+                nxt.append((rules.weight(name), (k, carrying, nb, nf)))
+        q = _add(f, h)
+        fc, mx = rules.front_clear, rules.max_neighbours
+        if not carrying and q == trips[k][0] and _handle_ok(
+                tiles, b, f, q, h, fc, mx, False):
+            nxt.append((rules.weight("pickup"), (k, True, b, f)))
+        if carrying and q == trips[k][1] and _handle_ok(
+                tiles, b, f, q, h, fc, mx, False):
+            nxt.append((rules.weight("dropoff"), (k + 1, False, b, f)))
+        for w, t in nxt:
+            if g + w < best.get(t, float("inf")):
+                best[t] = g + w
+                heapq.heappush(heap, (g + w, next(tick), t))
+    return None
+
+
+def _abstract_schedules():
+    rng = random.Random(11)
+    out = [(i, bfs_search(i)[1]) for i in FEASIBLE] + [_notch()]
+    for _ in range(30):
+        i = random_instance(rng.choice((5, 6, 7, 8)), rng, "overlap")
+        b = Builder(i.start, i.robot)
+        # a naive but valid abstract plan: move misplaced tiles one by one
+        # into empty target cells, farthest-from-target leaves first
+        ok = True
+        for _step in range(3 * i.n):
+            tiles = b.tiles
+            if tiles == i.target:
+                break
+            moved = False
+            for u in sorted(tiles - i.target):
+                if not is_connected(tiles - {u}):
+                    continue
+                for v in sorted(i.target - tiles):
+                    if any(nb in tiles - {u} for nb in
+                           ((v[0] + 1, v[1]), (v[0] - 1, v[1]),
+                            (v[0], v[1] + 1), (v[0], v[1] - 1))):
+                        b.transfer(u, v)
+                        moved = True
+                        break
+                if moved:
+                    break
+            if not moved:
+                ok = False
+                break
+        if ok and b.tiles == i.target:
+            out.append((i, b.schedule()))
+    return out
+
+
+def test_convert_is_exact_and_verifies():
+    converted = 0
+    for i, sched in _abstract_schedules():
+        trips = sched.trips()
+        for rules in (BilleRules(), BilleRules(front_clear=False)):
+            r = convert(i, sched, rules)
+            want = fixed_order_search(i, trips, rules)
+            if want is None:
+                assert not r.ok and r.trip is not None and r.reason
+                continue
+            converted += 1
+            assert r.ok, r.reason
+            assert r.gait_makespan == want
+            v = verify_gait(i, r.start.back, r.start.front, r.primitives,
+                            rules)
+            assert v.ok and v.gait_makespan == r.gait_makespan
+            assert v.counters["pairs"] == len(trips)
+            # what is provable (see trip_lower_bound): per trip ≥ pickup +
+            # dropoff + max(1, d − 3) locomotion primitives
+            assert v.gait_makespan >= sum(trip_lower_bound(manhattan(p, q))
+                                          for p, q in trips)
+            assert v.gait_makespan >= gait_lower_bound(i, rules)
+    assert converted >= 12
+
+
+def test_convert_rejects_invalid_abstract_schedule():
+    i = LINE6
+    bad = Schedule(i.robot, (("pickup", 5, 0),))
+    r = convert(i, bad)
+    assert not r.ok and r.rule == "abstract_invalid"
+    r = convert_trips(i, [((2, 0), (-1, 0))])
+    assert not r.ok and r.rule == "abstract_invalid" and r.trip == 0
+
+
+def test_convert_global_not_greedy():
+    """The DP over end poses is never worse than per-trip greedy."""
+    compared = 0
+    for i, sched in _abstract_schedules()[:12]:
+        r = convert(i, sched)
+        greedy = _greedy_total(i, sched.trips())
+        if r.ok:
+            compared += 1
+            assert r.gait_makespan <= greedy
+    assert compared >= 2
+
+
+def _greedy_total(i, trips):
+    from instances.bille import plan_trip
+    tiles = set(i.start)
+    sources = {default_pose(i): 0.0}
+    total = 0.0
+    for p, q in trips:
+        plan = plan_trip(tiles, sources, p, q, BilleRules())
+        if not plan.ends:
+            return float("inf")
+        end = min(plan.ends, key=lambda e: (plan.ends[e][0], e))
+        total = plan.ends[end][0]
+        sources = {end: total}
+        tiles.discard(p)
+        tiles.add(q)
+    return total
+
+
+# ------------------------------------------------------------ planner
+def test_planner_outputs_verify():
+    rng = random.Random(3)
+    cases = [LINE6] + [random_instance(rng.choice((6, 8, 10, 14)), rng)
+                       for _ in range(25)]
+    solved = 0
+    for i in cases:
+        r = bille_plan(i, time_limit=10)
+        if r.status != Status.FEASIBLE:
+            assert r.status in (Status.FAILED, Status.INFEASIBLE)
+            assert r.meta["reason"] and r.primitives is None
+            if r.status == Status.INFEASIBLE:
+                assert infeasibility_certificate(i) is not None
+            continue
+        solved += 1
+        v = verify_gait(i, r.start.back, r.start.front, r.primitives)
+        assert v.ok and v.gait_makespan == r.cost
+        assert r.lower_bound <= r.cost
+        assert v.counters["pairs"] == len(r.trips)
+    assert solved >= 3
+    r = bille_plan(LINE6)
+    assert r.cost == bille_astar(LINE6).cost  # 8: optimal on the line
+
+
+def test_every_primitive_is_named():
+    assert set(PRIMITIVES) == set(TABLE) | {"pickup", "dropoff"}
+
+
+@pytest.mark.parametrize("mode", ["greedy", "search"])
+def test_planner_vs_exact_on_tiny(mode):
+    rules = BilleRules(weights={"turn_cw": 2, "pickup": 0.5})
+    for i in FEASIBLE:
+        opt = bille_astar(i, rules=rules, max_states=30_000)
+        r = bille_plan(i, rules=rules, mode=mode, time_limit=10)
+        assert r.status == Status.FEASIBLE, r.meta
+        v = verify_gait(i, r.start.back, r.start.front, r.primitives, rules)
+        assert v.ok and v.gait_makespan == pytest.approx(r.cost)
+        assert opt.status == Status.OPTIMAL
+        assert r.lower_bound <= opt.cost + 1e-9 <= r.cost + 1e-9
+
+
+def test_planner_reports_failure_cleanly():
+    # n = 2: Bill-E cannot lift anything (it needs both tiles to stand on)
+    i = _pair({(0, 0), (1, 0)}, {(0, 1), (1, 1)})
+    r = bille_plan(i)
+    assert r.status == Status.INFEASIBLE and r.primitives is None
+    assert "first pickup" in r.meta["reason"]
+    # L-corner case: passes the certificate, but the planner is stuck
+    s = {(0, 0), (1, 0), (2, 0), (2, 1)}
+    i = _pair(s, {(-1, 0), (0, 0), (1, 0), (2, 0)})
+    assert infeasibility_certificate(i) is None
+    r = bille_plan(i, time_limit=5)
+    assert r.status == Status.FAILED and r.primitives is None
+    assert "gait_stuck" in r.meta["reason"]
+
+
+def test_certificate_is_sound():
+    rng = random.Random(5)
+    fired = 0
+    cases = [*_tiny_cases()] + [random_instance(rng.choice((3, 4, 5, 6)),
+                                                rng) for _ in range(25)]
+    for i in cases:
+        for rules in (BilleRules(), BilleRules(max_neighbours=True)):
+            cert = infeasibility_certificate(i, rules)
+            if cert is None:
+                continue
+            fired += 1
+            assert plain_search(i, rules, max_states=5_000) in (
+                None, "limit")
+            assert bille_astar(i, rules=rules).status == Status.INFEASIBLE
+    for i in FEASIBLE:
+        assert infeasibility_certificate(i) is None
+    assert fired >= 5
