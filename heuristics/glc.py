@@ -1,0 +1,382 @@
+"""GLC (Grow Largest Component), after Garcia et al. (IROS 2022) as
+described in the seed's Simulations section; ALGORITHMS.md §3.2.
+
+Bridge phase (while ``C ∩ T = ∅``): take the tile ``s*`` nearest to ``T``
+and the cell ``p`` next to it one step nearer; move the removable tile
+``t ≠ s*`` nearest to ``p`` there, so the gap shrinks by exactly one.
+Growth phase: ``K`` = largest component of ``G[C ∩ T]``, ``N`` = empty
+target cells next to ``K``, ``L`` = removable tiles outside ``K``; move the
+pair ``(t, g) ∈ L × N`` of smallest Manhattan distance.
+
+Choices (ALGORITHMS.md §9, question 5)
+---------------------------------------
+- *Distance.* "Closest" is the Manhattan distance ``d``; among the pairs
+  of minimal ``d`` (at most ``carry_candidates = 10`` of them, taken in
+  ``(y, x)`` order of ``g`` then ``t``) the smallest *carry cost* wins:
+  the walking distance in ``C∖{t}`` from ``N(t)`` to ``N(g)``. Remaining
+  ties: smallest ``(y, x)`` of ``g``, then of ``t``. The robot's position
+  is not part of the choice (the seed's rule is tile-based).
+- *Gap.* The bridge phase measures the gap with the BFS distance to ``T``
+  over the free grid (with no obstacles this is the Manhattan distance to
+  ``T``): ``s*`` minimises (distance, ``(y, x)``), ``p`` is the neighbour
+  of ``s*`` one step nearer with smallest ``(y, x)``, and ``t`` minimises
+  (``d(t, p)``, carry cost, ``(y, x)``).
+- *Largest component ties*: nearest to the robot (walking distance in
+  ``C``), then smallest ``(y, x)`` cell. After the first growth step the
+  largest component is unique and only grows, so ``K`` and ``N`` are
+  maintained incrementally.
+
+Guarantees [P] (ALGORITHMS.md §3.2): every instance with ``n ≥ 2`` and no
+obstacles is solved, in at most ``d₀ + n − 1`` transfers when ``S`` and
+``T`` are disjoint at gap ``d₀`` (``d₀`` bridge transfers, the last of
+which creates the first overlap) and ``n − |K₀|`` otherwise. With
+obstacles the same argument holds (drops go only to cells of the
+free-grid BFS field or to ``T``, never to obstacles) whenever ``T`` is
+reachable from ``S`` in the free grid; otherwise no schedule
+exists (the tiles always lie in one free component) and the result is
+``infeasible``.
+
+Cost per transfer: removability from :class:`heuristics.local.
+RemovableOracle` (ring test, cached cut witnesses, lock-step searches,
+and an O(n) Tarjan pass only when those get expensive; ``removal=
+"tarjan"`` forces one pass per transfer and yields the same schedule), a
+vectorised or KD-tree closest-pair query over the incrementally kept
+``C∖K``, and A* walks. The bridge phase (``d₀`` transfers) uses one
+Tarjan pass per transfer.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from heuristics.builder import Builder, PlanError
+from heuristics.local import (
+    CellArray,
+    RemovableOracle,
+    carry_len,
+    cut_tiles,
+    field_box,
+    free_field,
+    schedule_stats,
+    transfer,
+    yx,
+)
+from instances.config import components
+from instances.cost import CostModel
+from instances.geometry import Cell, neighbours
+from instances.instance import Instance
+from instances.result import Result, Status
+
+_BROADCAST_MAX = 40_000  # |L|·|N| up to which plain numpy beats a KD-tree
+
+
+class Stuck(RuntimeError):
+    """The planner cannot continue; ``reason`` is a short code."""
+
+    def __init__(self, reason: str, detail: str = ""):
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason = reason
+        self.detail = detail
+
+
+class TimeUp(RuntimeError):
+    """The deadline passed."""
+
+
+def removable(tiles: set[Cell]) -> set[Cell]:
+    """Non-cut tiles of a connected configuration with ≥ 2 tiles."""
+    if len(tiles) <= 1:
+        return set()
+    return tiles - cut_tiles(tiles)
+
+
+def _pairs_min_d(ls: list[Cell], gs: list[Cell]) -> list[tuple[Cell, Cell]]:
+    """All pairs of ``ls × gs`` at the minimal Manhattan distance."""
+    la = np.asarray(ls, dtype=np.int64)
+    ga = np.asarray(gs, dtype=np.int64)
+    if len(ls) * len(gs) <= _BROADCAST_MAX:
+        d = np.abs(la[:, None, :] - ga[None, :, :]).sum(axis=2)
+        dmin = d.min()
+        ii, jj = np.nonzero(d == dmin)
+        return [(ls[i], gs[j]) for i, j in zip(ii.tolist(), jj.tolist(),
+                                                strict=True)]
+    tree = cKDTree(ga)
+    dd, _ = tree.query(la, k=1, p=1)
+    dmin = dd.min()
+    out = []
+    for i in np.nonzero(dd == dmin)[0].tolist():
+        for j in tree.query_ball_point(la[i], dmin + 0.5, p=1):
+            out.append((ls[i], gs[j]))
+    return out
+
+
+class GLCPlanner:
+    """GLC as a stepper over a :class:`Builder` (used by MWPMexpand's
+    fallback and by RRT*'s steering).
+
+    Parameters
+    ----------
+    b : Builder
+        Current state; its tiles must be connected and it must not carry.
+    target : frozenset of cells
+        Connected, ``|target| = |b.tiles|``.
+    obstacles : cells no tile may occupy.
+    carry_candidates : int
+        How many minimal-distance pairs get the carry-cost tie-break.
+    removal : {"oracle", "tarjan"}
+        How removability is decided (same answers, hence the same
+        schedule): :class:`heuristics.local.RemovableOracle`, or one
+        Tarjan pass per transfer. The planner must own ``b`` while it
+        runs (the oracle tracks every pickup and drop).
+    """
+
+    def __init__(self, b: Builder, target: frozenset[Cell],
+                 obstacles: frozenset[Cell] = frozenset(),
+                 carry_candidates: int = 10, removal: str = "oracle"):
+        if b.carrying is not None:
+            raise ValueError("GLC starts from a state without a load")
+        if len(target) != len(b.tiles):
+            raise ValueError("target size differs from the tile count")
+        self.b = b
+        self.target = frozenset(target)
+        self.obstacles = frozenset(obstacles)
+        self.kc = max(1, carry_candidates)
+        self.transfers = 0
+        self.bridge_transfers = 0
+        self._field: dict[Cell, int] | None = None
+        self.K: set[Cell] | None = None
+        self.N: set[Cell] = set()
+        self.rest: CellArray | None = None
+        if removal not in ("oracle", "tarjan"):
+            raise ValueError("removal must be 'oracle' or 'tarjan'")
+        self.oracle = (RemovableOracle(b.tiles) if removal == "oracle"
+                       else None)
+
+    # ------------------------------------------------------------ state
+    def done(self) -> bool:
+        b = self.b
+        if self.K is not None:
+            return len(self.K) == len(self.target)
+        return b.tiles == self.target
+
+    def _start_growth(self) -> None:
+        b = self.b
+        comps = components(b.tiles & self.target)
+        best = comps[0]
+        ties = [k for k in comps if len(k) == len(best)]
+        if len(ties) > 1:
+            dist = _walk_distances(b.robot, b.tiles)
+            best = min(ties, key=lambda k: (
+                min(dist.get(c, 1 << 60) for c in k),
+                min(yx(c) for c in k)))
+        self.K = set(best)
+        self.N = {nb for c in self.K for nb in neighbours(c)
+                  if nb in self.target and nb not in b.tiles}
+        self.rest = CellArray(sorted(b.tiles - self.K, key=yx),
+                              len(b.tiles))
+
+    # ------------------------------------------------------------ steps
+    def step(self) -> bool:
+        """Do one transfer; False when ``C = T`` already."""
+        if self.done():
+            return False
+        b = self.b
+        if self.K is None:
+            if b.tiles.isdisjoint(self.target):
+                self._bridge_step()
+                return True
+            self._start_growth()
+            if self.done():
+                return False
+        self._growth_step()
+        return True
+
+    def run(self, deadline: float | None = None) -> None:
+        while self.step():
+            if deadline is not None and time.perf_counter() > deadline:
+                raise TimeUp
+
+    def _choose(self, pairs: list[tuple[Cell, Cell]]) -> tuple[Cell, Cell]:
+        """Apply the carry-cost tie-break to minimal-distance pairs."""
+        pairs.sort(key=lambda tg: (yx(tg[1]), yx(tg[0])))
+        pairs = pairs[:self.kc]
+        if len(pairs) == 1:
+            return pairs[0]
+        best_cc: int | None = None
+        best = pairs[0]
+        for t, g in pairs:
+            limit = None if best_cc is None else best_cc - 1
+            cc = carry_len(self.b.tiles, t, g, limit)
+            if cc is not None and (best_cc is None or cc < best_cc):
+                best_cc, best = cc, (t, g)
+        return best
+
+    def _bridge_step(self) -> None:
+        b = self.b
+        if self._field is None:
+            box = field_box(b.tiles, self.target, self.obstacles)
+            self._field = free_field(self.target, self.obstacles, box)
+        f = self._field
+        big = 1 << 60
+        s_star = min(b.tiles, key=lambda c: (f.get(c, big), c[1], c[0]))
+        ds = f.get(s_star, big)
+        if ds >= big:
+            raise Stuck("target_unreachable",
+                        "the target lies in another free component")
+        ps = [nb for nb in neighbours(s_star) if f.get(nb, big) == ds - 1]
+        p = min(ps, key=yx)
+        rem = removable(b.tiles)
+        rem.discard(s_star)
+        if not rem:
+            raise Stuck("no_removable_tile", "no removable tile besides s*")
+        pairs = _pairs_min_d(sorted(rem, key=yx), [p])
+        t, _ = self._choose(pairs)
+        transfer(b, t, p, self.oracle)
+        self.transfers += 1
+        self.bridge_transfers += 1
+
+    def _growth_step(self) -> None:
+        b = self.b
+        K = self.K
+        assert K is not None and self.rest is not None
+        if not self.N:
+            raise Stuck("no_target_cell", "no empty target cell next to K")
+        rest = self.rest
+        if not len(rest):
+            raise Stuck("no_removable_tile", "every tile is in K")
+        gs = sorted(self.N, key=yx)
+        ga = np.asarray(gs, dtype=np.int64)
+        ra = rest.view()
+        if len(ra) * len(ga) <= _BROADCAST_MAX:
+            d = np.abs(ra[:, None, :] - ga[None, :, :]).sum(axis=2).min(
+                axis=1)
+        else:
+            d, _ = cKDTree(ga).query(ra, k=1, p=1)
+        order = np.argsort(d, kind="stable")
+        is_rem = self._removal_test()
+        level = None
+        ts: list[Cell] = []
+        for idx in order.tolist():
+            if level is not None and d[idx] > level:
+                break
+            t = rest.cell(idx)
+            if is_rem(t):
+                level = d[idx]
+                ts.append(t)
+        if not ts:
+            raise Stuck("no_removable_tile", "every tile outside K is cut")
+        pairs = []
+        for t in ts:
+            dt = np.abs(ga - np.asarray(t)).sum(axis=1)
+            pairs.extend((t, gs[j]) for j in np.nonzero(dt == level)[0])
+        t, g = self._choose(pairs)
+        transfer(b, t, g, self.oracle)
+        rest.remove(t)
+        self.transfers += 1
+        # K grows by g and every overlap component that g now touches.
+        target = self.target
+        tiles = b.tiles
+        K.add(g)
+        self.N.discard(g)
+        queue = deque([g])
+        while queue:
+            c = queue.popleft()
+            for nb in neighbours(c):
+                if nb in target:
+                    if nb in tiles:
+                        if nb not in K:
+                            K.add(nb)
+                            rest.remove(nb)
+                            queue.append(nb)
+                    else:
+                        self.N.add(nb)
+
+    def _removal_test(self) -> Callable[[Cell], bool]:
+        """Exact removability for this step: the oracle, or one Tarjan
+        pass computed on first use (``removal="tarjan"``)."""
+        if self.oracle is not None:
+            self.oracle.new_step()
+            return self.oracle.is_removable
+        cache: list[set[Cell]] = []
+
+        def test(t: Cell) -> bool:
+            if not cache:
+                cache.append(removable(self.b.tiles))
+            return t in cache[0]
+
+        return test
+
+
+def _walk_distances(src: Cell, tiles: set[Cell]) -> dict[Cell, int]:
+    dist = {src: 0}
+    queue = deque([src])
+    while queue:
+        c = queue.popleft()
+        for nb in neighbours(c):
+            if nb in tiles and nb not in dist:
+                dist[nb] = dist[c] + 1
+                queue.append(nb)
+    return dist
+
+
+def glc(instance: Instance, *, cost: CostModel,
+        time_limit: float | None = None, seed: int = 0,
+        carry_candidates: int = 10, removal: str = "oracle") -> Result:
+    """Grow Largest Component (deterministic; ``seed`` is unused).
+
+    Parameters
+    ----------
+    instance : Instance
+    cost : CostModel
+        Only reported; GLC's choices are tile-distance based.
+    time_limit : float, optional
+        Seconds; on expiry the status is ``timeout`` without a schedule.
+    carry_candidates : int
+        Minimal-distance pairs that get the carry-cost tie-break.
+    removal : {"oracle", "tarjan"}
+        Removability test (identical schedules; the oracle is faster).
+
+    Returns
+    -------
+    Result
+        ``feasible`` with a schedule; ``infeasible`` when obstacles cut
+        ``T`` off from ``S``; ``failed``/``timeout`` otherwise (never an
+        invalid schedule).
+    """
+    params = {"carry_candidates": carry_candidates, "removal": removal}
+    t0 = time.perf_counter()
+    deadline = None if time_limit is None else t0 + time_limit
+    b = Builder(instance.start, instance.robot, instance.obstacles)
+    planner = GLCPlanner(b, instance.target, instance.obstacles,
+                         carry_candidates, removal)
+    meta: dict = {}
+    try:
+        planner.run(deadline)
+    except TimeUp:
+        return Result("glc", instance.name, Status.TIMEOUT, None,
+                      params=params,
+                      meta={"reason": "time_limit",
+                            "transfers_before_timeout": planner.transfers})
+    except Stuck as e:
+        status = (Status.INFEASIBLE if e.reason == "target_unreachable"
+                  else Status.FAILED)
+        return Result("glc", instance.name, status, None, params=params,
+                      meta={"reason": e.reason, "detail": e.detail,
+                            "transfers_before_failure": planner.transfers})
+    except PlanError as e:
+        return Result("glc", instance.name, Status.FAILED, None,
+                      params=params,
+                      meta={"reason": "plan_error", "detail": str(e)})
+    sched = b.schedule()
+    meta.update(schedule_stats(sched.operations))
+    meta["transfers"] = planner.transfers
+    meta["bridge_transfers"] = planner.bridge_transfers
+    if planner.oracle is not None:
+        meta["removal_queries"] = dict(planner.oracle.stats)
+    return Result("glc", instance.name, Status.FEASIBLE, sched,
+                  params=params, meta=meta)

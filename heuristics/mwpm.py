@@ -1,0 +1,313 @@
+"""MWPMexpand, after Garcia et al. (IROS 2022) as described in the seed's
+Simulations section; ALGORITHMS.md §3.3.
+
+Each round matches the current tiles ``C`` to ``T`` by a minimum-weight
+perfect matching ``π`` (weights: BFS distance in the free grid, which is
+the Manhattan distance without obstacles), takes the removable tile ``ℓ``
+with the longest matched distance and moves it to the empty cell ``q``
+next to ``C∖{ℓ}`` nearest to ``π(ℓ)``. The planner is incomplete; it
+reports ``failed`` with a reason instead of an invalid schedule.
+
+Choices (ALGORITHMS.md §9, question 6)
+---------------------------------------
+- *Matching.* Tiles of ``C ∩ T`` are matched to themselves and only
+  ``Out = C∖T`` is matched to ``In = T∖C``. For a metric this loses
+  nothing [P]: if ``s ∈ C∩T`` is matched to ``t' ≠ s`` while ``s' → s``,
+  then ``s' → t', s → s`` costs no more (triangle inequality), so some
+  minimum matching fixes ``C ∩ T``. The matching is re-optimised after
+  every transfer (default) by one shortest augmenting path
+  (:class:`heuristics.local.IncrementalAssignment`); any minimum matching
+  is a valid ``π``, so this differs from a fresh SciPy solve only in ties.
+- *Order.* Removable tiles by (−matched distance, ``(y, x)``). ``literal``
+  tries only the first; ``scan`` tries them all in order.
+- *Target cell.* ``q`` minimises (distance to ``π(ℓ)``, carry cost,
+  ``(y, x)``) over empty non-obstacle cells adjacent to ``C∖{ℓ}``; carry
+  cost (walking distance in ``C∖{ℓ}`` from ``N(ℓ)`` to ``N(q)``) is
+  evaluated for the ``carry_candidates`` nearest cells only.
+- *Progress guard.* A transfer is made only if ``q`` is strictly nearer to
+  ``π(ℓ)`` than ``ℓ``. Then the matching cost ``M(C)`` strictly decreases
+  [P] (the old matching with ``ℓ`` replaced by ``q`` is cheaper, and when
+  ``q ∈ T`` the tile matched to ``q`` takes over ``π(ℓ)`` at no extra cost
+  by the triangle inequality), so configurations never repeat and there
+  are at most ``M(S)`` transfers. The ``cycle`` check (64-bit Zobrist
+  hashes of visited configurations) is kept as a guard and never fires;
+  ``max_transfers`` (default ``M(S)``) gives ``iteration_limit``.
+
+Removability comes from :class:`heuristics.local.RemovableOracle`
+(``removal="tarjan"``: one articulation pass per transfer, same result).
+
+Failure reasons: ``no_movable_tile`` (every removable tile is on its
+matched goal, e.g. the cup–cap fixture), ``no_progress`` (no candidate
+moves strictly nearer), ``cycle``, ``iteration_limit``. With
+``fallback="glc"`` a stuck run is finished by GLC from the current state
+and ``meta["fallback"] = "glc"``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from heuristics.builder import Builder, PlanError
+from heuristics.glc import GLCPlanner, Stuck, TimeUp, removable
+from heuristics.local import (
+    IncrementalAssignment,
+    RemovableOracle,
+    Zobrist,
+    carry_len,
+    field_box,
+    free_field,
+    schedule_stats,
+    transfer,
+    yx,
+)
+from instances.cost import CostModel
+from instances.geometry import Cell, neighbours
+from instances.instance import Instance
+from instances.result import Result, Status
+
+REASONS = ("no_movable_tile", "no_progress", "cycle", "iteration_limit")
+
+
+class _Metric:
+    """Free-grid distances to the target cells: Manhattan without
+    obstacles, BFS fields (one per target cell) with obstacles."""
+
+    def __init__(self, targets: list[Cell], obstacles: frozenset[Cell],
+                 box: tuple[int, int, int, int]):
+        self.targets = targets
+        self.ta = np.asarray(targets, dtype=np.int64).reshape(-1, 2)
+        self.fields: list[dict[Cell, int]] | None = None
+        if obstacles:
+            self.fields = [free_field([t], obstacles, box) for t in targets]
+
+    def row(self, c: Cell) -> np.ndarray:
+        """Distances from ``c`` to every target cell (inf: unreachable)."""
+        if self.fields is None:
+            return np.abs(self.ta - np.asarray(c)).sum(axis=1).astype(float)
+        return np.array([f.get(c, np.inf) for f in self.fields])
+
+    def to(self, j: int, cells: list[Cell]) -> np.ndarray:
+        """Distances from each of ``cells`` to target cell ``j``."""
+        if self.fields is None:
+            return np.abs(np.asarray(cells, dtype=np.int64)
+                          - self.ta[j]).sum(axis=1).astype(float)
+        f = self.fields[j]
+        return np.array([f.get(c, np.inf) for c in cells])
+
+
+def mwpm(instance: Instance, *, cost: CostModel,
+         time_limit: float | None = None, seed: int = 0,
+         mode: str = "literal", fallback: str | None = None,
+         max_transfers: int | None = None,
+         carry_candidates: int = 10, removal: str = "oracle") -> Result:
+    """MWPMexpand (deterministic; ``seed`` is unused).
+
+    Parameters
+    ----------
+    instance : Instance
+    cost : CostModel
+        Only reported.
+    time_limit : float, optional
+        Seconds; on expiry the status is ``timeout`` without a schedule.
+    mode : {"literal", "scan"}
+        Try only the farthest removable tile, or all in order.
+    fallback : {None, "glc"}
+        Finish a stuck run with GLC from the current state.
+    max_transfers : int, optional
+        Iteration limit; default the initial matching cost ``M(S)``, which
+        the progress guard can never exceed.
+    carry_candidates : int
+        Nearest cells ``q`` that get the carry-cost tie-break.
+    removal : {"oracle", "tarjan"}
+        Removability test (identical schedules; the oracle is faster).
+
+    Returns
+    -------
+    Result
+        ``feasible`` with a schedule, or ``failed`` with ``meta["reason"]``
+        in :data:`REASONS`, ``transfers_before_failure`` and
+        ``tiles_placed``; ``infeasible`` when obstacles cut ``T`` off.
+    """
+    if mode not in ("literal", "scan"):
+        raise ValueError("mode must be 'literal' or 'scan'")
+    if removal not in ("oracle", "tarjan"):
+        raise ValueError("removal must be 'oracle' or 'tarjan'")
+    if fallback not in (None, "glc"):
+        raise ValueError("fallback must be None or 'glc'")
+    params = {"mode": mode, "fallback": fallback,
+              "max_transfers": max_transfers,
+              "carry_candidates": carry_candidates, "removal": removal}
+    name = instance.name
+    t0 = time.perf_counter()
+    deadline = None if time_limit is None else t0 + time_limit
+    target = instance.target
+    obstacles = instance.obstacles
+    b = Builder(instance.start, instance.robot, obstacles)
+
+    out_cells = sorted(b.tiles - target, key=yx)
+    in_cells = sorted(target - b.tiles, key=yx)
+    box = field_box(instance.start, target, obstacles)
+    metric = _Metric(in_cells, obstacles, box)
+    cmat = (np.array([metric.row(c) for c in out_cells])
+            if out_cells else np.zeros((0, 0)))
+    if obstacles and cmat.size and not np.isfinite(cmat).all():
+        return Result("mwpm", name, Status.INFEASIBLE, None, params=params,
+                      meta={"reason": "target_unreachable"})
+    match = IncrementalAssignment(cmat)
+    m0 = match.total()
+    limit = int(m0) if max_transfers is None else max_transfers
+    row_of: dict[Cell, int] = {c: i for i, c in enumerate(out_cells)}
+    row_cell = np.asarray(out_cells, dtype=np.int64).reshape(-1, 2)
+    oracle = RemovableOracle(b.tiles) if removal == "oracle" else None
+    col_of: dict[Cell, int] = {c: j for j, c in enumerate(in_cells)}
+
+    # Empty cells next to C, with their number of tile neighbours.
+    border: dict[Cell, int] = {}
+    for c in b.tiles:
+        for nb in neighbours(c):
+            if nb not in b.tiles and nb not in obstacles:
+                border[nb] = border.get(nb, 0) + 1
+    h = Zobrist.of(b.tiles)
+    seen = {h}
+    transfers = 0
+    reason: str | None = None
+    kc = max(1, carry_candidates)
+
+    def candidate_cells(ell: Cell) -> list[Cell]:
+        out = []
+        for q, k in border.items():
+            if q == ell:
+                continue
+            if k == 1 and abs(q[0] - ell[0]) + abs(q[1] - ell[1]) == 1:
+                continue  # its only tile neighbour is ℓ itself
+            out.append(q)
+        return out
+
+    def try_move(ell: Cell) -> tuple[Cell, int] | None:
+        """Best cell for ``ℓ`` if it is strictly nearer to π(ℓ)."""
+        i = row_of[ell]
+        j = match.partner(i)
+        w = match.weight(i)
+        cells = candidate_cells(ell)
+        if not cells:
+            return None
+        d = metric.to(j, cells)
+        dmin = d.min()
+        if not dmin < w:
+            return None
+        idx = np.nonzero(d == dmin)[0].tolist()
+        best = sorted((cells[k] for k in idx), key=yx)[:kc]
+        if len(best) == 1:
+            return best[0], j
+        best_cc: int | None = None
+        pick = best[0]
+        for q in best:
+            lim = None if best_cc is None else best_cc - 1
+            cc = carry_len(b.tiles, ell, q, lim)
+            if cc is not None and (best_cc is None or cc < best_cc):
+                best_cc, pick = cc, q
+        return pick, j
+
+    try:
+        while row_of:
+            if deadline is not None and time.perf_counter() > deadline:
+                raise TimeUp
+            if transfers >= limit:
+                reason = "iteration_limit"
+                break
+            rows = np.nonzero(match.row_alive)[0]
+            w = match.c[rows, match.col4row[rows]]
+            rc = row_cell[rows]
+            order = np.lexsort((rc[:, 0], rc[:, 1], -w))
+            if oracle is not None:
+                oracle.new_step()
+                is_rem = oracle.is_removable
+            else:
+                is_rem = removable(b.tiles).__contains__
+            any_removable = False
+            chosen = None
+            looped = False
+            for idx in order.tolist():
+                ell = (int(rc[idx, 0]), int(rc[idx, 1]))
+                if not is_rem(ell):
+                    continue
+                any_removable = True
+                mv = try_move(ell)
+                if mv is not None:
+                    q, _j = mv
+                    hq = h ^ Zobrist.key(ell) ^ Zobrist.key(q)
+                    if hq not in seen:
+                        chosen = (ell, q, hq)
+                        break
+                    looped = True
+                if mode == "literal":
+                    break
+            if not any_removable:
+                reason = "no_movable_tile"
+                break
+            if chosen is None:
+                reason = "cycle" if looped else "no_progress"
+                break
+            ell, q, h = chosen
+            transfer(b, ell, q, oracle)
+            transfers += 1
+            seen.add(h)
+            # Update the border counts (ℓ left, q arrived).
+            for nb in neighbours(ell):
+                if nb in border:
+                    border[nb] -= 1
+                    if border[nb] == 0:
+                        del border[nb]
+            border.pop(q, None)
+            for nb in neighbours(q):
+                if (nb != ell and nb not in b.tiles
+                        and nb not in obstacles):
+                    border[nb] = border.get(nb, 0) + 1
+            k_ell = sum(nb in b.tiles for nb in neighbours(ell))
+            if k_ell:
+                border[ell] = k_ell
+            # Update the matching.
+            i = row_of.pop(ell)
+            if q in col_of:
+                match.delete(i, col_of.pop(q))
+            else:
+                row_of[q] = i
+                row_cell[i] = q
+                match.replace_row(i, metric.row(q))
+    except TimeUp:
+        return Result("mwpm", name, Status.TIMEOUT, None, params=params,
+                      meta={"reason": "time_limit",
+                            "transfers_before_timeout": transfers})
+    except PlanError as e:
+        return Result("mwpm", name, Status.FAILED, None, params=params,
+                      meta={"reason": "plan_error", "detail": str(e)})
+
+    meta: dict = {"initial_matching": m0, "transfers": transfers,
+                  "augmentations": match.augmentations}
+    if reason is not None:
+        placed = len(b.tiles & target)
+        meta.update({"reason": reason, "transfers_before_failure": transfers,
+                     "tiles_placed": placed})
+        if fallback != "glc":
+            return Result("mwpm", name, Status.FAILED, None, params=params,
+                          meta=meta)
+        planner = GLCPlanner(b, target, obstacles, removal=removal)
+        try:
+            planner.run(deadline)
+        except TimeUp:
+            meta["reason"] = "time_limit"
+            return Result("mwpm", name, Status.TIMEOUT, None, params=params,
+                          meta=meta)
+        except (Stuck, PlanError) as e:
+            meta["fallback_error"] = str(e)
+            return Result("mwpm", name, Status.FAILED, None, params=params,
+                          meta=meta)
+        meta["fallback"] = "glc"
+        meta["mwpm_reason"] = meta.pop("reason")
+        meta["fallback_transfers"] = planner.transfers
+    sched = b.schedule()
+    meta.update(schedule_stats(sched.operations))
+    return Result("mwpm", name, Status.FEASIBLE, sched, params=params,
+                  meta=meta)

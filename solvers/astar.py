@@ -1,0 +1,876 @@
+"""Exact A* over macro-trip states (ALGORITHMS.md §7.1).
+
+State space
+-----------
+A state is ``(C, r)`` *between* trips: the tile set ``C`` (a bitmask over
+a cell index that grows on demand as tiles reach new cells) and the robot
+cell ``r`` (not carrying). One edge is one trip: walk on ``C`` from ``r``
+to a tile ``a`` next to a removable tile ``p``, pick ``p`` up, carry it on
+``C∖{p}`` to a tile ``u`` next to an empty cell ``q``, and drop it there.
+Its cost is ``me·d_C(r, a) + pk + ml·d_{C∖p}(a, u) + dp`` minimised over
+``a`` (one BFS from ``r`` and one from each ``a`` per expansion). Every
+schedule splits into trips, and the walks of an optimal one can be taken
+shortest, so the macro graph has the same optimum as the operation graph.
+Dropping a tile back where it was picked up (``q = p``) only relocates the
+robot; it is generated only when loaded moves are cheaper than empty ones,
+since otherwise an empty walk on ``C ⊇ C∖{p}`` is never worse. The goal is
+``C = T``: moves after the last dropoff are not needed.
+
+Heuristic (consistent for any :class:`~instances.cost.CostModel`)
+-----------------------------------------------------------------
+``h(C, r) = max(M(C), CF(C, r))`` with ``Out = C∖T``, ``In = T∖C``:
+
+* ``M(C)``: min-cost perfect matching ``Out → In`` under the trip metric
+  ``L(d) = min_{k≥1} k·(pk+dp) + ml·max(d − 2k, d mod 2)`` (``L(0) = 0``),
+  a closed form lower bound of the cheapest relay chain of ``k`` trips:
+  a trip over distance ``d_i`` needs ``≥ d_i − 2`` loaded moves, the legs
+  sum to ``≥ d``, and an odd ``d`` needs an odd leg (parity of Z²), which
+  needs ``≥ 1`` loaded move. Under unit costs ``L`` is the trip metric
+  ``c`` of §6 (0 / 3 / d). ``L`` satisfies the triangle inequality on Z²
+  (add the two chains; parity gives the odd leg), so by §6 the matching is
+  a lower bound, and moving one tile ``p → q`` changes ``M`` by at most
+  ``L(p, q) ≤`` the trip's cost: ``M`` is consistent.
+* ``CF(C, r) = pk·|Out| + dp·|In| + min(me, ml)·max_{a ∈ Out∪In} g0(r, a)``
+  with ``g0(r, a) = d(r, a) − 1`` (1 when ``a = r``): every cell of Out
+  needs a pickup, every cell of In a dropoff, and the robot must stand
+  next to each of them. One trip lowers the count part by at most
+  ``pk + dp`` and the far part by at most its number of moves: consistent.
+
+Only Z² distances enter, never walks through the current tiles (later
+drops may build shortcuts). ``M`` depends on ``C`` only and is cached on
+the bitmask; ``CF`` depends on ``r`` and is never cached on ``C`` alone
+(the caching pitfall of §7.1). ``M`` is evaluated lazily: a generated
+state is pushed with the admissible key ``g + w·max(M(parent) − L(p, q),
+count)`` and re-keyed when popped, so most generated states never pay for
+a matching.
+
+Proven region
+-------------
+With an upper bound ``UB`` (a known schedule, from ``initial``, ``upper``
+or GLC) and ``LB0 = M(S)``: a tile whose chain passes a cell ``v`` pays at
+least ``L(s, v) + L(v, t)``, so any plan with cost ``≤ UB`` only puts
+tiles on cells with ``excess(v) = min_{s∈S, t∈T} L(s,v) + L(v,t) − L(s,t)
+≤ UB − LB0``. Drops are restricted to these cells (the robot stands on
+tiles, so it stays there too). No other region restriction is ever made.
+
+Pruning and guarantees
+----------------------
+* A generated state ``(C', u)`` with cost ``g`` is dropped when a sibling
+  of the same trip ``(p, q)`` reaches ``(C', u')`` with ``g' + 2·me ≤ g``
+  (the robot could walk ``u' → q → u``), when its ``g`` is not below the
+  best known for that state, or when ``g + h ≥ UB`` (cannot improve).
+* Dominance on expansion: ``(C, r)`` is not expanded when a known label
+  ``(C, r'')`` has ``g'' + me·d_C(r'', r) ≤ g`` (ties broken by cell
+  index, so the relation is acyclic): any plan from ``(C, r)`` can be
+  replayed from ``(C, r'')`` after that walk. The distances come from the
+  BFS out of ``r`` that the expansion needs anyway.
+* Symmetry of trip orders is not broken explicitly (it changes the robot
+  cell); the dominance rule removes the transpositions whose walking
+  difference pays for itself.
+* ``weight = 1``: the first goal popped (equivalently: the open list's
+  minimum key reaching the incumbent's cost) is optimal, reported as
+  ``optimal``. ``weight > 1``: weighted A* with re-opening; every
+  incumbent costs ``≤ w·OPT`` and the search goes on (anytime, the
+  weight decays toward 1 by ``decay`` after each improvement) until the
+  limit or a proof.
+* On a time or state limit the result is ``timeout`` with the best
+  schedule known and ``lower_bound = min(UB, max(root bound, min over
+  open of g + h))``: with re-opening, the open list always holds a state
+  of an optimal plan with its optimal ``g`` unless the incumbent is
+  optimal. The root bound also takes ``lower_bounds.best_lower_bound``
+  when that package is importable (``root_bounds=True``).
+
+Encoding: cells get indices on demand; ``C`` is an int bitmask, a state
+key is ``C << 12 | r``. The robot-independent part of an expansion (cut
+tiles, loaded BFS tables, drop frontier, key bounds) is cached per mask
+(LRU of 4000 masks), ``M`` per mask without limit (cleared above 3 M).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections import deque
+from typing import Any
+
+from instances.cost import CostModel
+from instances.geometry import Cell
+from instances.instance import Instance
+from instances.result import Result, Status
+from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
+from instances.verify import verify
+
+try:  # C assignment solver for the matching; pure-Python fallback below.
+    from scipy.optimize import linear_sum_assignment as _lsa
+except ImportError:  # pragma: no cover
+    _lsa = None
+
+_SH = 12            # robot index bits in a state key
+_MAXCELLS = 1 << _SH
+_EPS = 1e-9
+
+
+class TripMetric:
+    """The weighted trip metric ``L(d)`` (see the module docstring)."""
+
+    def __init__(self, cost: CostModel):
+        self.pd = cost.pickup + cost.dropoff
+        self.ml = cost.move_loaded
+        self.table: list[float] = [0.0]
+
+    def _value(self, d: int) -> float:
+        # k·pd + ml·max(d − 2k, d mod 2) is linear in k up to k = d // 2
+        # and increasing beyond, so the minimum is at k = 1 or d // 2.
+        if d == 0:
+            return 0.0
+        odd = d % 2
+        k = max(1, d // 2)
+        return min(self.pd + self.ml * max(d - 2, odd),
+                   k * self.pd + self.ml * max(d - 2 * k, odd))
+
+    def __call__(self, d: int) -> float:
+        t = self.table
+        while len(t) <= d:
+            t.append(self._value(len(t)))
+        return t[d]
+
+    def upto(self, d: int) -> list[float]:
+        """The table, grown to cover distances ``0..d``."""
+        self(d)
+        return self.table
+
+
+def _assignment(rows: list[list[float]]) -> float:
+    """Minimum-cost perfect matching value of a square cost matrix."""
+    k = len(rows)
+    if k == 0:
+        return 0.0
+    if k == 1:
+        return rows[0][0]
+    if k == 2:
+        return min(rows[0][0] + rows[1][1], rows[0][1] + rows[1][0])
+    if _lsa is not None:
+        import numpy as np
+
+        a = np.array(rows)
+        i, j = _lsa(a)
+        return float(a[i, j].sum())
+    # Pure-Python Hungarian (O(k^3)), only without SciPy.
+    inf = math.inf
+    u = [0.0] * (k + 1)
+    v = [0.0] * (k + 1)
+    p = [0] * (k + 1)
+    way = [0] * (k + 1)
+    for i in range(1, k + 1):
+        p[0] = i
+        j0 = 0
+        minv = [inf] * (k + 1)
+        used = [False] * (k + 1)
+        while True:
+            used[j0] = True
+            i0 = p[j0]
+            delta = inf
+            j1 = 0
+            for j in range(1, k + 1):
+                if not used[j]:
+                    cur = rows[i0 - 1][j - 1] - u[i0] - v[j]
+                    if cur < minv[j]:
+                        minv[j] = cur
+                        way[j] = j0
+                    if minv[j] < delta:
+                        delta = minv[j]
+                        j1 = j
+            for j in range(k + 1):
+                if used[j]:
+                    u[p[j]] += delta
+                    v[j] -= delta
+                else:
+                    minv[j] -= delta
+            j0 = j1
+            if p[j0] == 0:
+                break
+        while j0:
+            j1 = way[j0]
+            p[j0] = p[j1]
+            j0 = j1
+    return sum(rows[p[j] - 1][j - 1] for j in range(1, k + 1))
+
+
+class _Grid:
+    """Cell index that grows on demand; neighbour lists per index."""
+
+    def __init__(self, obstacles: frozenset[Cell]):
+        self.cells: list[Cell] = []
+        self.index: dict[Cell, int] = {}
+        self.nb: list[tuple[int, ...] | None] = []
+        self.obstacles = obstacles
+        self.blocked = 0  # bitmask of obstacle indices
+
+    def idx(self, c: Cell) -> int:
+        i = self.index.get(c)
+        if i is None:
+            i = len(self.cells)
+            if i >= _MAXCELLS:
+                raise MemoryError("cell index overflow")
+            self.index[c] = i
+            self.cells.append(c)
+            self.nb.append(None)
+            if c in self.obstacles:
+                self.blocked |= 1 << i
+        return i
+
+    def nbrs(self, i: int) -> tuple[int, ...]:
+        t = self.nb[i]
+        if t is None:
+            x, y = self.cells[i]
+            t = (self.idx((x + 1, y)), self.idx((x, y + 1)),
+                 self.idx((x - 1, y)), self.idx((x, y - 1)))
+            self.nb[i] = t
+        return t
+
+    def mask(self, cells) -> int:
+        m = 0
+        for c in cells:
+            m |= 1 << self.idx(c)
+        return m
+
+
+def _bits(m: int) -> list[int]:
+    out = []
+    while m:
+        low = m & -m
+        out.append(low.bit_length() - 1)
+        m ^= low
+    return out
+
+
+def _bfs(grid: _Grid, src: int, mask: int) -> dict[int, int]:
+    """Walking distances from ``src`` over the tiles of ``mask``."""
+    dist = {src: 0}
+    queue = deque((src,))
+    nbrs = grid.nbrs
+    while queue:
+        c = queue.popleft()
+        d = dist[c] + 1
+        for x in nbrs(c):
+            if (mask >> x) & 1 and x not in dist:
+                dist[x] = d
+                queue.append(x)
+    return dist
+
+
+def _path(grid: _Grid, src: int, dst: int, mask: int) -> list[int]:
+    """A shortest walk ``src → dst`` over ``mask`` (both included)."""
+    parent = {src: -1}
+    queue = deque((src,))
+    while queue:
+        c = queue.popleft()
+        if c == dst:
+            break
+        for x in grid.nbrs(c):
+            if (mask >> x) & 1 and x not in parent:
+                parent[x] = c
+                queue.append(x)
+    out = [dst]
+    while parent[out[-1]] != -1:
+        out.append(parent[out[-1]])
+    out.reverse()
+    return out
+
+
+class _Search:
+    """One A* run; see the module docstring."""
+
+    def __init__(self, instance: Instance, cost: CostModel, weight: float,
+                 decay: float, max_states: int, deadline: float | None,
+                 use_region: bool):
+        self.inst = instance
+        self.cost = cost
+        self.me, self.ml = cost.move_empty, cost.move_loaded
+        self.pk, self.dp = cost.pickup, cost.dropoff
+        self.mm = min(self.me, self.ml)
+        self.reloc = self.ml < self.me  # generate q = p trips
+        self.w = weight
+        self.decay = decay
+        self.max_states = max_states
+        self.deadline = deadline
+        self.clock = time.perf_counter
+        self.use_region = use_region
+        self.L = TripMetric(cost)
+        self.Lt = self.L.upto(512)
+        self.grid = _Grid(frozenset(instance.obstacles))
+        g = self.grid
+        self.S = g.mask(instance.start)
+        self.T = g.mask(instance.target)
+        self.r0 = g.idx(instance.robot)
+        self.tcells = sorted(instance.target)
+        self.scells = sorted(instance.start)
+        self.mcache: dict[int, float] = {}
+        self.scache: dict[int, list] = {}
+        self.scache_size = 4000
+        self.allowed: dict[int, bool] = {}
+        self.UB = math.inf        # cost of the incumbent (or `upper`)
+        self.UB_has_sched = False
+        self.inc_key: int | None = None
+        self.inc_sched: Schedule | None = None
+        self.region_slack = math.inf
+        self.info: dict[int, tuple[float, int, int]] = {}
+        self.expanded = 0
+        self.generated = 0
+        self.reopened = 0
+        self.dominated = 0
+        self.stop_reason = ""
+        self.extra_root = 0.0  # e.g. lower_bounds.best_lower_bound
+
+    # ------------------------------------------------------------ bounds
+    def M(self, mask: int) -> float:
+        v = self.mcache.get(mask)
+        if v is not None:
+            return v
+        cells = self.grid.cells
+        outs = [cells[i] for i in _bits(mask & ~self.T)]
+        ins = [cells[i] for i in _bits(self.T & ~mask)]
+        Lt = self.Lt
+        try:
+            rows = [[Lt[abs(ox - ix) + abs(oy - iy)] for ix, iy in ins]
+                    for ox, oy in outs]
+        except IndexError:
+            L = self.L
+            rows = [[L(abs(ox - ix) + abs(oy - iy)) for ix, iy in ins]
+                    for ox, oy in outs]
+        v = _assignment(rows)
+        if len(self.mcache) > 3_000_000:
+            self.mcache.clear()
+        self.mcache[mask] = v
+        return v
+
+    def count(self, mask: int) -> float:
+        return (self.pk * (mask & ~self.T).bit_count()
+                + self.dp * (self.T & ~mask).bit_count())
+
+    def CF(self, mask: int, r: int) -> float:
+        cells = self.grid.cells
+        rx, ry = cells[r]
+        far = 0
+        for i in _bits(mask ^ self.T):
+            if i == r:
+                g0 = 1
+            else:
+                x, y = cells[i]
+                g0 = abs(x - rx) + abs(y - ry) - 1
+            if g0 > far:
+                far = g0
+        return self.count(mask) + self.mm * far
+
+    def h(self, mask: int, r: int) -> float:
+        return max(self.M(mask), self.CF(mask, r))
+
+    def is_allowed(self, q: int) -> bool:
+        """Proven region test for dropping on cell index ``q``."""
+        if self.region_slack == math.inf:
+            return True
+        a = self.allowed.get(q)
+        if a is None:
+            vx, vy = self.grid.cells[q]
+            L = self.L
+            best = math.inf
+            for sx, sy in self.scells:
+                lsv = L(abs(sx - vx) + abs(sy - vy))
+                for tx, ty in self.tcells:
+                    e = (lsv + L(abs(vx - tx) + abs(vy - ty))
+                         - L(abs(sx - tx) + abs(sy - ty)))
+                    if e < best:
+                        best = e
+            a = best <= self.region_slack + _EPS
+            self.allowed[q] = a
+        return a
+
+    def set_region(self) -> None:
+        if self.use_region and math.isfinite(self.UB):
+            slack = self.UB - self.M(self.S)
+            if slack < self.region_slack:
+                self.region_slack = slack
+                self.allowed.clear()
+                self.scache.clear()
+
+    # ------------------------------------------------------------ search
+    def expand(self, key: int, g: float, heap: list) -> None:
+        grid = self.grid
+        mask = key >> _SH
+        r = key & (_MAXCELLS - 1)
+        me, ml, pkdp = self.me, self.ml, self.pk + self.dp
+        info = self.info
+        T = self.T
+        w = self.w
+        Mc = self.M(mask)
+        thresh = self.UB - _EPS if self.UB_has_sched else self.UB + _EPS
+        dr = _bfs(grid, r, mask)
+        # Dominance: (C, r'') with g'' + me·d_C(r'', r) <= g makes this
+        # state useless (walk r'' -> r first); ties broken by cell index,
+        # so the relation is acyclic and a dominator is always kept.
+        base_key = mask << _SH
+        for r2, d2 in dr.items():
+            if r2 == r:
+                continue
+            e = info.get(base_key | r2)
+            if e is not None:
+                g2 = e[0]
+                if g2 + me * d2 <= g + _EPS and (g2 < g - _EPS or r2 < r):
+                    self.dominated += 1
+                    return
+        info_get = info.get
+        push = heapq.heappush
+        for p, alist, drops, hmin in self.static(mask, Mc):
+            if len(alist) == 1:
+                a, da = alist[0]
+                base = me * dr[a]
+                if g + base + pkdp + hmin > thresh:
+                    continue
+                cost_u = None
+            else:
+                base = min(me * dr[a] for a, _ in alist)
+                if g + base + pkdp + hmin > thresh:
+                    continue
+                cost_u = {}
+                for a, da in alist:
+                    b = me * dr[a]
+                    for u, d in da.items():
+                        v = b + ml * d
+                        if v < cost_u.get(u, math.inf):
+                            cost_u[u] = v
+            for _q, m2, hq, us in drops:
+                if cost_u is None:
+                    lst = [(base + ml * da[u], u) for u in us]
+                else:
+                    lst = [(cost_u[u], u) for u in us]
+                if len(lst) > 1:
+                    lst.sort()
+                    lo = lst[0][0] + 2 * me - _EPS
+                else:
+                    lo = math.inf
+                bmin = lst[0][0]
+                if g + bmin + pkdp + hq > thresh:
+                    continue
+                kb = m2 << _SH
+                for bu, u in lst:
+                    if bu > bmin and bu >= lo:
+                        break  # a sibling is 2 empty moves away
+                    g2 = g + bu + pkdp
+                    if g2 + hq > thresh:
+                        break
+                    k2 = kb | u
+                    old = info_get(k2)
+                    if old is not None:
+                        if old[0] <= g2 + _EPS:
+                            continue
+                        self.reopened += 1
+                    info[k2] = (g2, key, p)
+                    self.generated += 1
+                    if m2 == T:
+                        self.new_incumbent(k2, g2, heap)
+                        thresh = self.UB - _EPS
+                        continue
+                    push(heap, (g2 + w * hq, -g2, k2, 0))
+
+    def static(self, mask: int, Mc: float) -> list:
+        """The robot-independent part of expanding ``mask`` (cached):
+        per removable ``p``: the loaded distances from each tile next to
+        it, the legal drops ``(q, C', key lower bound, us)`` with ``us``
+        the tiles next to ``q``, and the smallest of those bounds."""
+        st = self.scache.get(mask)
+        if st is not None:
+            return st
+        grid = self.grid
+        nbrs = grid.nbrs
+        cells = grid.cells
+        blocked = grid.blocked
+        T = self.T
+        L = self.L
+        mget = self.mcache.get
+        allowed = self.is_allowed
+        tiles = _bits(mask)
+        n1 = len(tiles) - 1
+        # Empty cells next to C, each with its tiles (the drop frontier).
+        front: dict[int, list[int]] = {}
+        for u in tiles:
+            for q in nbrs(u):
+                if (mask >> q) & 1 or (blocked >> q) & 1:
+                    continue
+                lst = front.get(q)
+                if lst is None:
+                    front[q] = [u]
+                else:
+                    lst.append(u)
+        fr = [(q, us, cells[q], (T >> q) & 1) for q, us in front.items()
+              if allowed(q)]
+        cnt = self.count(mask)
+        pk, dp = self.pk, self.dp
+        st = []
+        for p in tiles:
+            cp = mask ^ (1 << p)
+            alist = []
+            for a in nbrs(p):
+                if not (cp >> a) & 1:
+                    continue
+                da = _bfs(grid, a, cp)
+                if len(da) < n1:
+                    alist = None  # p is a cut tile
+                    break
+                alist.append((a, da))
+            if not alist:
+                continue
+            px, py = cells[p]
+            cnt_p = cnt + (dp if (T >> p) & 1 else -pk)
+            out = []
+            hmin = math.inf
+            pb = 1 << p
+            for q, us, (qx, qy), qt in fr:
+                if p in us:
+                    us = [u for u in us if u != p]
+                    if not us:
+                        continue
+                m2 = cp | (1 << q)
+                hq = Mc - L(abs(px - qx) + abs(py - qy))
+                c2 = cnt_p - dp if qt else cnt_p + pk
+                if c2 > hq:
+                    hq = c2
+                hm = mget(m2)
+                if hm is not None and hm > hq:
+                    hq = hm
+                if hq < hmin:
+                    hmin = hq
+                out.append((q, m2, hq, us))
+            if self.reloc:
+                us = [u for u in nbrs(p) if (cp >> u) & 1]
+                hq = max(Mc, cnt)
+                hmin = min(hmin, hq)
+                out.append((p, mask, hq, us))
+            del pb
+            st.append((p, alist, out, hmin))
+        sc = self.scache
+        if len(sc) >= self.scache_size:
+            del sc[next(iter(sc))]
+        sc[mask] = st
+        return st
+
+    def new_incumbent(self, key: int, g: float, heap: list) -> None:
+        self.UB = g
+        self.UB_has_sched = True
+        self.inc_key = key
+        self.inc_sched = None
+        self.set_region()
+        if self.w > 1 and self.decay < 1:
+            w0 = self.w
+            self.w = max(1.0, 1 + (w0 - 1) * self.decay)
+            if self.w != w0:
+                rekey = []
+                for f, ng, k, ex in heap:
+                    gg = -ng
+                    hl = (f - gg) / w0
+                    if gg + hl < g - _EPS:
+                        rekey.append((gg + self.w * hl, ng, k, ex))
+                heap[:] = rekey
+                heapq.heapify(heap)
+
+    def open_bound(self, heap: list) -> float:
+        """``min over open of g + h`` (valid lower bound on OPT)."""
+        best = math.inf
+        w = self.w
+        for f, ng, _k, _ex in heap:
+            v = -ng + (f + ng) / w
+            if v < best:
+                best = v
+        return best
+
+    def run(self) -> tuple[bool, float]:
+        """Search; returns ``(proved, lower_bound)``."""
+        start = (self.S << _SH) | self.r0
+        self.info[start] = (0.0, -1, -1)
+        self.set_region()
+        h0 = self.h(self.S, self.r0)
+        self.root_bound = max(h0, self.extra_root)
+        if self.root_bound >= self.UB - _EPS and self.UB_has_sched:
+            return True, self.UB
+        heap: list = [(self.w * h0, 0.0, start, 1)]
+        info = self.info
+        tick = 0
+        while heap:
+            tick += 1
+            if tick & 127 == 0:
+                if (self.deadline is not None
+                        and self.clock() > self.deadline):
+                    self.stop_reason = "time limit"
+                    break
+                if len(info) > self.max_states:
+                    self.stop_reason = "state limit"
+                    break
+            f, ng, key, exact = heap[0]
+            g = -ng
+            if self.w == 1 and f >= self.UB - _EPS and self.UB_has_sched:
+                return True, self.UB
+            heapq.heappop(heap)
+            if info[key][0] < g - _EPS:
+                continue  # stale
+            if g + (f - g) / self.w >= self.UB - _EPS and self.UB_has_sched:
+                continue  # cannot improve on the incumbent
+            if not exact:
+                mask = key >> _SH
+                hx = self.h(mask, key & (_MAXCELLS - 1))
+                f2 = g + self.w * hx
+                if f2 > f + _EPS:
+                    heapq.heappush(heap, (f2, ng, key, 1))
+                    continue
+            self.expanded += 1
+            self.expand(key, g, heap)
+        else:
+            # Open list exhausted: everything below the incumbent is seen.
+            return True, self.UB
+        lb = max(self.open_bound(heap), self.root_bound)
+        return False, min(lb, self.UB)
+
+    # ------------------------------------------------------------ output
+    def schedule_of(self, key: int) -> Schedule:
+        """Rebuild the operations of the plan ending in state ``key``."""
+        chain = []
+        while key != -1:
+            _g, parent, p = self.info[key]
+            chain.append((key, parent, p))
+            key = parent
+        chain.reverse()
+        grid = self.grid
+        cells = grid.cells
+        ops: list[Op] = []
+        me, ml = self.me, self.ml
+        for key, parent, p in chain[1:]:
+            mask, r = parent >> _SH, parent & (_MAXCELLS - 1)
+            m2, u = key >> _SH, key & (_MAXCELLS - 1)
+            cp = mask ^ (1 << p)
+            qbits = m2 & ~cp
+            q = qbits.bit_length() - 1
+            dr = _bfs(grid, r, mask)
+            best = None
+            for a in grid.nbrs(p):
+                if not (cp >> a) & 1:
+                    continue
+                da = _bfs(grid, a, cp)
+                if u not in da:
+                    continue
+                v = me * dr[a] + ml * da[u]
+                if best is None or v < best[0] - _EPS:
+                    best = (v, a)
+            assert best is not None
+            a = best[1]
+            for c in _path(grid, r, a, mask)[1:]:
+                ops.append(Op(MOVE, *cells[c]))
+            ops.append(Op(PICKUP, *cells[p]))
+            for c in _path(grid, a, u, cp)[1:]:
+                ops.append(Op(MOVE, *cells[c]))
+            ops.append(Op(DROPOFF, *cells[q]))
+        return Schedule(self.inst.robot, tuple(ops))
+
+
+def _seed_schedule(instance: Instance, cost: CostModel,
+                   initial: Schedule | None, use_glc: bool,
+                   time_limit: float | None) -> tuple[Schedule | None, str]:
+    """The cheapest valid schedule among ``initial`` and GLC's."""
+    cands: list[tuple[float, Schedule, str]] = []
+    if initial is not None:
+        v = verify(instance, initial, cost)
+        if v.ok:
+            cands.append((v.cost, initial, "initial"))
+    if use_glc:
+        try:
+            from heuristics.glc import glc
+        except ImportError:
+            glc = None
+        if glc is not None:
+            try:
+                tl = None if time_limit is None else max(1.0,
+                                                        0.1 * time_limit)
+                res = glc(instance, cost=cost, time_limit=tl)
+                if res.schedule is not None:
+                    v = verify(instance, res.schedule, cost)
+                    if v.ok:
+                        cands.append((v.cost, res.schedule, "glc"))
+            except Exception:  # a broken heuristic must not stop A*
+                pass
+    if not cands:
+        return None, ""
+    c = min(cands, key=lambda t: t[0])
+    return c[1], c[2]
+
+
+def _setup(s: _Search, sched: Schedule | None, sched_cost: float,
+           upper: float | None) -> None:
+    if sched is not None:
+        s.UB, s.UB_has_sched = sched_cost, True
+        s.inc_sched = sched
+    if upper is not None and upper < s.UB:
+        s.UB, s.UB_has_sched = float(upper), False
+
+
+def _safe_run(s: _Search) -> tuple[bool, float]:
+    try:
+        return s.run()
+    except MemoryError:
+        s.stop_reason = "memory"
+        return False, min(getattr(s, "root_bound", 0.0), s.UB)
+
+
+def _library_bound(instance: Instance, cost: CostModel) -> float:
+    """``lower_bounds.best_lower_bound`` at the start (0 if missing).
+
+    Only the reported bound and the root test use it; the search keeps its
+    own consistent heuristic."""
+    try:
+        from lower_bounds import best_lower_bound
+    except ImportError:
+        return 0.0
+    try:
+        return float(best_lower_bound(instance, None, cost))
+    except Exception:  # a broken bound must not stop A*
+        return 0.0
+
+
+def astar(instance: Instance, *, cost: CostModel | None = None,
+          time_limit: float | None = None, seed: int = 0,
+          max_states: int = 4_000_000, upper: float | None = None,
+          initial: Schedule | None = None, weight: float = 1.0,
+          decay: float = 0.5, use_glc: bool = True, region: bool = True,
+          clock: str = "wall", root_bounds: bool = True,
+          warm: float = 0.1, warm_weight: float = 2.0,
+          **params: Any) -> Result:
+    """Exact (``weight = 1``) or bounded-suboptimal A* scheduler.
+
+    Parameters
+    ----------
+    instance : Instance
+        Obstacles are supported (no drop on an obstacle).
+    cost : CostModel
+        Any non-negative weights; the heuristic is consistent for it.
+    time_limit : float, optional
+        Seconds of search (the GLC seed takes at most a tenth of it).
+    seed : int
+        Unused (the search is deterministic); recorded.
+    max_states : int
+        Stop (``timeout``, reason "state limit") above this many states.
+    upper : float, optional
+        A known upper bound on the optimum (prunes ``f > upper``).
+    initial : Schedule, optional
+        A known schedule: the incumbent and a proven region.
+    weight : float
+        ``f = g + weight·h``; ``1`` is exact A*, ``> 1`` gives every
+        incumbent within ``weight·OPT`` (anytime with ``decay``).
+    decay : float
+        After each improvement with ``weight > 1``: ``w ← 1 + decay·(w−1)``.
+    use_glc : bool
+        Seed the incumbent with GLC's schedule when ``heuristics.glc``
+        exists.
+    region : bool
+        Restrict drops to the proven region when an upper bound is known.
+    warm : float
+        With ``weight = 1`` and a time limit: spend this fraction of it on
+        a weighted run (``warm_weight``) first, for a better incumbent;
+        its schedule is only a seed, the proof comes from the exact run.
+    warm_weight : float
+        Weight of the warm-start run.
+    root_bounds : bool
+        Also take ``lower_bounds.best_lower_bound`` (when importable) as a
+        bound at the root; it can only raise the reported lower bound.
+    clock : str
+        ``"wall"`` (default) or ``"process"``: which clock ``time_limit``
+        counts (process time makes benchmarks fair on a shared CPU).
+
+    Returns
+    -------
+    Result
+        ``optimal`` with a schedule on proof; ``timeout`` with the best
+        schedule known (or none) and ``lower_bound`` the best proven bound;
+        ``infeasible`` when the reachable state space was exhausted
+        without an upper bound; ``failed`` when ``upper`` was too small.
+    """
+    cost = cost or CostModel.unit()
+    t0, p0 = time.perf_counter(), time.process_time()
+    prm = dict(params, weight=weight, max_states=max_states, region=region,
+               clock=clock, warm=warm)
+    name = instance.name
+    if instance.start == instance.target:
+        return Result("astar", name, Status.OPTIMAL,
+                      Schedule(instance.robot, ()), lower_bound=0.0,
+                      params=prm)
+    if weight < 1:
+        raise ValueError("weight must be >= 1")
+    seed_sched, seed_src = _seed_schedule(instance, cost, initial, use_glc,
+                                          time_limit)
+    if clock not in ("wall", "process"):
+        raise ValueError("clock must be 'wall' or 'process'")
+    now = time.process_time if clock == "process" else time.perf_counter
+    deadline = None if time_limit is None else (
+        (t0 if clock == "wall" else p0) + time_limit)
+    extra = _library_bound(instance, cost) if root_bounds else 0.0
+    seed_cost = math.inf
+    if seed_sched is not None:
+        seed_cost = verify(instance, seed_sched, cost).cost
+    warm_cost = None
+    wproved = False
+    if (weight == 1 and warm > 0 and time_limit is not None
+            and time_limit > 0):
+        # Warm start: a short weighted run for a better incumbent (which
+        # also tightens the proven region and the f >= UB pruning).
+        ws = _Search(instance, cost, warm_weight, 1.0, max_states,
+                     now() + warm * time_limit, region)
+        ws.clock = now
+        ws.extra_root = extra
+        _setup(ws, seed_sched, seed_cost, upper)
+        wproved, _ = _safe_run(ws)
+        if ws.inc_key is not None:
+            wsched = ws.schedule_of(ws.inc_key)
+            wcost = verify(instance, wsched, cost).cost
+            warm_cost = wcost
+            if wcost < seed_cost:
+                seed_sched, seed_cost = wsched, wcost
+                seed_src = f"warm w={warm_weight:g}"
+    if wproved:
+        # The weighted run exhausted everything below its incumbent (with
+        # re-opening): that is a proof as well.
+        s, (proved, lb) = ws, (True, ws.UB)
+    else:
+        s = _Search(instance, cost, weight, decay, max_states, deadline,
+                    region)
+        s.clock = now
+        s.extra_root = extra
+        _setup(s, seed_sched, seed_cost, upper)
+        proved, lb = _safe_run(s)
+    sched = s.inc_sched  # the seed schedule, if any
+    if s.inc_key is not None:
+        sched = s.schedule_of(s.inc_key)
+    meta: dict[str, Any] = {
+        "expanded": s.expanded, "generated": s.generated,
+        "states": len(s.info), "reopened": s.reopened,
+        "dominated": s.dominated,
+        "root_bound": getattr(s, "root_bound", None),
+        "cells": len(s.grid.cells), "final_weight": s.w,
+        "seed_source": seed_src or None,
+        "seed_cost": None if seed_cost == math.inf else seed_cost,
+        "warm_cost": warm_cost,
+        "region_slack": (None if s.region_slack == math.inf
+                         else s.region_slack),
+    }
+    if proved:
+        if sched is not None and (s.UB_has_sched or s.inc_key is not None):
+            return Result("astar", name, Status.OPTIMAL, sched,
+                          lower_bound=s.UB, params=prm, meta=meta)
+        if math.isfinite(s.UB):
+            meta["reason"] = f"no schedule of cost <= upper = {s.UB:g}"
+            return Result("astar", name, Status.FAILED, None,
+                          lower_bound=s.UB, params=prm, meta=meta)
+        meta["reason"] = "reachable state space exhausted"
+        return Result("astar", name, Status.INFEASIBLE, None,
+                      params=prm, meta=meta)
+    meta["reason"] = s.stop_reason
+    if sched is not None:
+        c = verify(instance, sched, cost).cost
+        meta["certified_ratio"] = c / lb if lb > 0 else None
+    return Result("astar", name, Status.TIMEOUT, sched, lower_bound=lb,
+                  params=prm, meta=meta)

@@ -1,0 +1,205 @@
+"""Exact time-indexed models ``cpsat`` and ``ilp`` (ALGORITHMS.md §7.2-7.3).
+
+Every schedule goes through :func:`solvers.registry.solve` (so it is
+verified); optima are compared with a tiny brute-force Dijkstra written
+here, independent of the other solvers.
+"""
+
+from __future__ import annotations
+
+import heapq
+import random
+
+import pytest
+
+from instances.config import is_connected
+from instances.cost import CostModel
+from instances.geometry import neighbours
+from instances.instance import Instance
+from instances.result import Status
+from instances.schedule import Op, Schedule
+from instances.verify import verify
+from solvers import timeexp
+from solvers.registry import solve
+from tests.shapes import random_instance
+
+
+def brute_optimum(inst: Instance, cost: CostModel,
+                  max_states: int = 400_000) -> float:
+    """Dijkstra over (tiles, robot, carrying): the reference optimum."""
+    start = (frozenset(inst.start), inst.robot, False)
+    goal = frozenset(inst.target)
+    best = {start: 0.0}
+    heap = [(0.0, 0, start)]
+    tick = 1
+    while heap:
+        g, _, s = heapq.heappop(heap)
+        if g > best[s]:
+            continue
+        tiles, r, car = s
+        if tiles == goal and not car:
+            return g
+        if len(best) > max_states:
+            raise RuntimeError("brute force too large")
+        succ = []
+        for c in neighbours(r):
+            if c in tiles:
+                w = cost.move_loaded if car else cost.move_empty
+                succ.append((w, (tiles, c, car)))
+                if not car and is_connected(tiles - {c}):
+                    succ.append((cost.pickup, (tiles - {c}, r, True)))
+            elif car:
+                succ.append((cost.dropoff, (tiles | {c}, r, False)))
+        for w, t in succ:
+            if g + w < best.get(t, float("inf")):
+                best[t] = g + w
+                heapq.heappush(heap, (g + w, tick, t))
+                tick += 1
+    raise RuntimeError("no schedule")
+
+
+def tiny_instances() -> list[Instance]:
+    """Seeded random instances with n = 2..4 of every kind, plus the n = 2
+    specials, kept small enough for the ILP."""
+    rng = random.Random(20261213)
+    out = [
+        Instance(frozenset({(0, 0), (1, 0)}), frozenset({(0, 3), (0, 4)}),
+                 name="n2-sep"),
+        Instance(frozenset({(0, 0), (1, 0)}), frozenset({(1, 0), (1, 1)}),
+                 name="n2-overlap"),
+    ]
+    plan = [(2, "separated"), (2, "bisectors"), (2, "overlap"),
+            (3, "separated"), (3, "overlap"), (3, "bisectors"),
+            (3, "overlap"), (4, "overlap"), (4, "overlap")]
+    for n, kind in plan:
+        while True:
+            inst = random_instance(n, rng, kind)
+            if inst.start != inst.target:
+                break
+        out.append(inst)
+    return out
+
+
+INSTANCES = tiny_instances()
+OPT = {i: brute_optimum(inst, CostModel.unit())
+       for i, inst in enumerate(INSTANCES)}
+
+
+@pytest.mark.parametrize("k", range(len(INSTANCES)))
+def test_cpsat_matches_brute_force(k):
+    inst = INSTANCES[k]
+    res = solve(inst, "cpsat", time_limit=30)
+    assert res.status == Status.OPTIMAL, res.summary()
+    assert res.cost == OPT[k]
+    assert res.lower_bound == OPT[k]
+    assert verify(inst, res.schedule).ok
+
+
+@pytest.mark.parametrize("k", [0, 1, 2, 3, 4, 6, 7, 8])
+def test_ilp_matches_brute_force(k):
+    inst = INSTANCES[k]
+    res = solve(inst, "ilp", time_limit=30)
+    assert res.status == Status.OPTIMAL, res.summary()
+    assert res.cost == OPT[k]
+
+
+WEIGHTED = [CostModel.expensive_pickup(2),
+            CostModel(move_empty=1, move_loaded=2, pickup=1, dropoff=1)]
+
+
+@pytest.mark.parametrize("k,w", [(3, 0), (6, 0), (8, 0), (3, 1), (6, 1)])
+def test_weighted_models_agree(k, w):
+    inst, cost = INSTANCES[k], WEIGHTED[w]
+    ref = brute_optimum(inst, cost)
+    a = solve(inst, "cpsat", cost=cost, time_limit=30)
+    b = solve(inst, "ilp", cost=cost, time_limit=30)
+    assert a.status == Status.OPTIMAL and b.status == Status.OPTIMAL
+    assert a.cost == pytest.approx(ref) and b.cost == pytest.approx(ref)
+    assert a.lower_bound == pytest.approx(ref)
+
+
+def test_unprovable_cost_model_never_claims_optimal_above_bound():
+    # lambda-model: pickups free, so neither region nor horizon is proven
+    inst, cost = INSTANCES[0], CostModel.lam(0.5)
+    res = solve(inst, "cpsat", cost=cost, time_limit=20)
+    assert res.schedule is not None
+    if res.status == Status.OPTIMAL:
+        assert res.cost <= res.lower_bound + 1e-9
+    else:
+        assert res.status in (Status.FEASIBLE, Status.TIMEOUT)
+
+
+def test_without_upper_bound_and_with_initial(monkeypatch):
+    """No heuristic available: guessed horizon, then the proven re-solve;
+    and an explicit initial schedule as the upper bound."""
+    def none(*_a, **_k):
+        return None, "disabled in test"
+
+    monkeypatch.setattr(timeexp, "heuristic_schedule", none)
+    k = 7
+    inst = INSTANCES[k]
+    res = solve(inst, "cpsat", time_limit=30)
+    assert res.status == Status.OPTIMAL and res.cost == OPT[k]
+    assert res.meta["ub_source"] in ("cpsat", "none")
+    res2 = solve(inst, "cpsat", time_limit=30, initial=res.schedule)
+    assert res2.status == Status.OPTIMAL and res2.cost == OPT[k]
+    assert res2.meta["ub_source"] == "initial"
+    assert res2.meta["rounds"][0]["hinted"]
+
+
+def test_timeout_path_returns_valid_or_none():
+    inst = INSTANCES[-1]
+    for algo in ("cpsat", "ilp"):
+        res = solve(inst, algo, time_limit=0.3)
+        assert res.status in (Status.TIMEOUT, Status.OPTIMAL), res.summary()
+        if res.schedule is not None:
+            assert verify(inst, res.schedule).ok
+        if res.status == Status.TIMEOUT and res.cost is not None:
+            assert res.lower_bound is None or res.lower_bound <= res.cost
+
+
+def test_restricted_horizon_is_not_called_optimal():
+    k = 4
+    inst = INSTANCES[k]
+    res = solve(inst, "cpsat", time_limit=20, horizon=int(OPT[k]) + 2,
+                region="bbox", margin=0)
+    # bbox+0 with a fixed horizon may or may not contain the proof region:
+    # optimal only if the answer is right.
+    if res.status == Status.OPTIMAL:
+        assert res.cost == OPT[k]
+    assert res.schedule is None or verify(inst, res.schedule).ok
+
+
+def test_proven_region_contains_every_optimal_tile_cell():
+    """The region of §7.1 is sound: the cells an optimal plan (from the
+    brute force) uses lie inside it, and S, T are in it."""
+    cost = CostModel.unit()
+    for inst in INSTANCES[:6]:
+        lb = timeexp.chain_matching(inst, cost)
+        ub = OPT[INSTANCES.index(inst)]
+        reg = timeexp.proven_region(inst, cost, ub, lb)
+        assert reg is not None
+        assert inst.start | inst.target <= reg
+        res = solve(inst, "cpsat", time_limit=30)
+        assert timeexp._cells_of(inst, res.schedule) <= reg
+
+
+def test_chain_metric_is_trip_metric_in_unit_model():
+    m = timeexp.ChainMetric(CostModel.unit())
+    assert [m(d) for d in range(7)] == [0, 3, 2, 3, 4, 5, 6]
+    w = timeexp.ChainMetric(CostModel.lam(0.5))
+    assert w.alpha == 0 and w(4) == 0
+
+
+def test_simplify_removes_undo_pairs():
+    inst = INSTANCES[0]  # n2-sep
+    res = solve(inst, "cpsat", time_limit=20)
+    ops = list(res.schedule.operations)
+    r = inst.robot
+    nb = next(c for c in neighbours(r) if c in inst.start)
+    padded = [Op("move", *nb), Op("move", *r), *ops, Op("move", *r)]
+    sched = Schedule(inst.robot, tuple(padded))
+    if verify(inst, sched).ok:
+        simple = timeexp.simplify(inst, sched)
+        assert len(simple) <= len(ops)
+        assert verify(inst, simple).ok
