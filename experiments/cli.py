@@ -437,7 +437,9 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="run the algorithms on a bundled "
                                     "instance and compare them")
     d.add_argument("--set", default="boxy")
-    d.add_argument("--index", type=int, default=0)
+    d.add_argument("--index", type=int,
+                   help="instance of the set (default: the first with "
+                        "n <= 40)")
     d.add_argument("--time-limit", type=float, default=10.0)
     d.set_defaults(func=cmd_demo)
     return p

@@ -11,13 +11,15 @@ from instances.verify import verify
 DEMO_ALGORITHMS = ("ch2c", "glc", "mwpm")
 
 
-def run_demo(set_name: str = "boxy", index: int = 0,
+def run_demo(set_name: str = "boxy", index: int | None = None,
              time_limit: float = 10.0) -> int:
     import lower_bounds as lb
     from instances.generators import load_bundled
     from solvers.registry import solve
 
     insts = load_bundled(set_name)
+    if index is None:  # the first instance small enough to draw
+        index = next((i for i, x in enumerate(insts) if x.n <= 40), 0)
     if not 0 <= index < len(insts):
         print(f"tilemover: error: {set_name} has {len(insts)} instances",
               file=sys.stderr)

@@ -80,6 +80,17 @@ Pruning and guarantees
   optimal. The root bound also takes ``lower_bounds.best_lower_bound``
   when that package is importable (``root_bounds=True``).
 
+Incumbents: the cheaper of ``initial`` and GLC's schedule; with
+``weight = 1`` and a time limit, a weighted run (``warm_weight = 2``) gets
+``warm = 10 %`` of the limit first and its schedule seeds the exact run.
+
+Measured (benchmarks/bench_astar.py, pure Python, shared 2-core CPU, 30 s
+CPU per instance): all n ≤ 6 and 4/5 at n = 8 proven; at n = 10–12 only
+the overlap instances (the separated / bisector ones have OPT − h ≥ 10 and
+stay open); 5–13× faster than the operation-level BFS at n = 6–7. The
+heuristic ignores the empty walks back between trips, which are the
+dominant part of OPT − h on separated instances.
+
 Encoding: cells get indices on demand; ``C`` is an int bitmask, a state
 key is ``C << 12 | r``. The robot-independent part of an expansion (cut
 tiles, loaded BFS tables, drop frontier, key bounds) is cached per mask

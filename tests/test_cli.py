@@ -227,3 +227,15 @@ def test_bille_converted_or_failed_with_reason(tmp_path, capsys):
     d = json.loads(out.read_text())
     assert code == 3 and d["meta"]["reason"] == "gait_infeasible"
     assert d["operations"] == [] and d["meta"]["rule"]
+
+
+def test_demo_runs_and_verifies(capsys):
+    code, out, _err = _run(["demo"], capsys)
+    assert code == 0
+    rows = {ln.split()[0]: ln.split() for ln in out.splitlines()
+            if ln.split() and ln.split()[0] in ("ch2c", "glc", "mwpm")}
+    assert set(rows) == {"ch2c", "glc", "mwpm"}
+    for name in ("ch2c", "glc"):
+        assert rows[name][1] == "feasible" and rows[name][2] == "yes"
+    lb = float(out.split("best proven lower bound (unit cost):")[1].split()[0])
+    assert all(float(r[3]) >= lb for r in rows.values() if r[2] == "yes")
