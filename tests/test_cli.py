@@ -207,7 +207,7 @@ def test_bille_solve_verify_show(tmp_path, capsys):
     # Tamper: drop the first primitive -> invalid at some index.
     d["bille"]["primitives"] = ["pickup", *prims]
     bad = _write(tmp_path, "bad.json", json.dumps(d))
-    code, out_text, err = _run(["verify", inst, bad, "--robot", "bille"],
+    code, out_text, _err = _run(["verify", inst, bad, "--robot", "bille"],
                                capsys)
     assert code == 1 and json.loads(out_text)["index"] == 0
     png = tmp_path / "p.png"

@@ -9,8 +9,8 @@ import tempfile
 
 import pytest
 
-from instances import Instance, Schedule
 from experiments.animate import write_html
+from instances import Instance, Schedule
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = pytest.mark.skipif(CHROMIUM is None,

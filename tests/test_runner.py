@@ -23,8 +23,8 @@ STABLE = ("key", "set", "index", "instance", "algorithm", "cost_model",
 
 
 def _stable(rows):
-    return sorted((tuple(json.dumps(r.get(k), sort_keys=True)
-                         for k in STABLE) for r in rows))
+    return sorted(tuple(json.dumps(r.get(k), sort_keys=True)
+                         for k in STABLE) for r in rows)
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +76,7 @@ def test_killed_process_then_resume(tmp_path, small_sets):
     keys = [r["key"] for r in rows]
     assert len(keys) == len(set(keys)) == 36
     ref = tmp_path / "ref.jsonl"
-    subprocess.run(cmd[:-1] + [str(ref)], check=True,
+    subprocess.run([*cmd[:-1], str(ref)], check=True,
                    stderr=subprocess.DEVNULL, timeout=300)
     assert _stable(rows) == _stable(read_rows(ref))
 
