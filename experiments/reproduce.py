@@ -138,25 +138,29 @@ def fig_pairs_vs_tsp(rows: list[dict], sets: Sequence[str],
     return fits
 
 
-def u_shape_instance(width: int = 9, height: int = 6) -> Instance:
-    """A U-shaped start (two tall arms on a base) above a block target."""
-    u = ({(x, 0) for x in range(width)}
-         | {(0, y) for y in range(height)}
-         | {(width - 1, y) for y in range(height)}
-         | {(1, y) for y in range(height)}
-         | {(width - 2, y) for y in range(height)})
-    n = len(u)
-    cols = width
+def u_shape_instance(width: int = 7, height: int = 4, stem: int = 2
+                     ) -> Instance:
+    """The seed's U-shaped start, 2-scaled: a U on a short central stem,
+    above a block target. Left and right of the stem, the U's halves are
+    two free components, so the strategies differ in walking only."""
+    from instances.config import scale_cells
+
+    mid = width // 2
+    u = ({(x, stem) for x in range(width)}
+         | {(0, y) for y in range(stem, stem + height)}
+         | {(width - 1, y) for y in range(stem, stem + height)}
+         | {(mid, y) for y in range(stem)})
+    start = scale_cells(u, 2)
+    n = len(start)
+    cols = 2 * width
     target = set()
-    k = 0
-    y = -4
-    while k < n:
+    y = -6
+    while len(target) < n:
         for x in range(cols):
-            if k < n:
+            if len(target) < n:
                 target.add((x, y))
-                k += 1
         y -= 1
-    return Instance(frozenset(u), frozenset(target), name="u-shape")
+    return Instance(frozenset(start), frozenset(target), name="u-shape")
 
 
 def strategy_study(sets: dict[str, list[Instance]], path: Path
