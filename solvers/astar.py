@@ -85,11 +85,11 @@ Incumbents: the cheaper of ``initial`` and GLC's schedule; with
 ``warm = 10 %`` of the limit first and its schedule seeds the exact run.
 
 Measured (benchmarks/bench_astar.py, pure Python, shared 2-core CPU, 30 s
-CPU per instance): all n ≤ 6 and 4/5 at n = 8 proven; at n = 10–12 only
-the overlap instances (the separated / bisector ones have OPT − h ≥ 10 and
-stay open); 5–13× faster than the operation-level BFS at n = 6–7. The
-heuristic ignores the empty walks back between trips, which are the
-dominant part of OPT − h on separated instances.
+CPU per instance, 5 instances per n): all n ≤ 6 and 4/5 at n = 8 proven;
+at n = 10–12 only the overlap instances (the separated / bisector ones
+have OPT − h ≥ 10 and stay open); 5–13× faster than the operation-level
+BFS at n = 6–7. The heuristic ignores the empty walks back between trips,
+the dominant part of OPT − h on separated instances.
 
 Encoding: cells get indices on demand; ``C`` is an int bitmask, a state
 key is ``C << 12 | r``. The robot-independent part of an expansion (cut
@@ -847,6 +847,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         # re-opening): that is a proof as well.
         s, (proved, lb) = ws, (True, ws.UB)
     else:
+        ws = None  # free the warm run's tables before the exact run
         s = _Search(instance, cost, weight, decay, max_states, deadline,
                     region)
         s.clock = now
