@@ -290,7 +290,7 @@ def cmd_run(a: argparse.Namespace) -> int:
         params.setdefault(alg, {}).update(_params([kv]))
     jobs = make_jobs(sets, a.algorithms, costs, params, a.seeds,
                      a.time_limit, with_bounds=not a.no_bounds,
-                     with_tsp=a.tsp)
+                     with_tsp=a.tsp, tsp_time_limit=a.tsp_time_limit)
     rows = run(jobs, a.output, workers=a.workers, scheduler=a.scheduler,
                progress=not a.no_progress)
     print(f"{len(rows)} new rows in {a.output} ({len(jobs)} jobs in all)",
@@ -303,7 +303,7 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
 
     out = reproduce(a.output, quick=a.quick, workers=a.workers,
                     scheduler=a.scheduler, progress=not a.no_progress,
-                    limit=a.limit)
+                    limit=a.limit, tsp_time_limit=a.tsp_time_limit)
     print(f"figures and summary.md written to {out}", file=sys.stderr)
     return EXIT_OK
 
@@ -419,6 +419,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--limit", type=int, help="first N instances per set")
     r.add_argument("--tsp", action="store_true",
                    help="also compute the paper's TSP baseline per row")
+    r.add_argument("--tsp-time-limit", type=float, default=10.0)
     r.add_argument("--no-bounds", action="store_true")
     add_parallel(r)
     r.add_argument("-o", "--output", required=True,
@@ -430,6 +431,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="small subset, a few minutes")
     rp.add_argument("--limit", type=int,
                     help="instances per set (default: all, or 25 quick)")
+    rp.add_argument("--tsp-time-limit", type=float, default=10.0,
+                    help="CP-SAT seconds per TSP baseline (gap recorded)")
     add_parallel(rp)
     rp.add_argument("-o", "--output", required=True, help="directory")
     rp.set_defaults(func=cmd_reproduce)

@@ -313,7 +313,8 @@ def cost_model_study(rows: list[dict], path: Path,
 # ------------------------------------------------------------ driver
 def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
               scheduler: str | None = None, progress: bool = True,
-              limit: int | None = None) -> Path:
+              limit: int | None = None, tsp_time_limit: float = 10.0
+              ) -> Path:
     """Run the study and write figures and ``summary.md`` to ``out_dir``.
 
     Results go to ``out_dir/results.jsonl`` (resumable: rerunning skips
@@ -327,7 +328,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
     set_names = ("boxy", "snakey", "overlapping", "bisector")
     sets = _load_sets(set_names, limit)
     main_sets = {k: v for k, v in sets.items() if k != "bisector"}
-    jobs = make_jobs(main_sets, PAPER_ALGORITHMS, with_tsp=True)
+    jobs = make_jobs(main_sets, PAPER_ALGORITHMS, with_tsp=True,
+                     tsp_time_limit=tsp_time_limit)
     results = out / "results.jsonl"
     run(jobs, results, workers=workers, scheduler=scheduler,
         progress=progress)

@@ -41,6 +41,7 @@ class Job:
     time_limit: float | None = None
     with_bounds: bool = True
     with_tsp: bool = False
+    tsp_time_limit: float = 10.0
 
     @property
     def key(self) -> str:
@@ -109,17 +110,52 @@ def run_job(job: Job) -> dict[str, Any]:
         meta=_jsonable(res.meta),
     )
     if job.with_bounds:
-        import lower_bounds as lb
-
-        row["best_lower_bound"] = lb.best_lower_bound(job.instance,
-                                                      cost=cost)
+        row["best_lower_bound"] = _cached(
+            ("lb", job.instance.name, job.cost, _cells_key(job.instance)),
+            lambda: _lower_bound(job.instance, cost))
     if job.with_tsp:
-        import lower_bounds as lb
-
-        base = lb.tsp_paper(job.instance, time_limit=10.0)
-        row["tsp_paper"] = base.value
-        row["tsp_status"] = base.status
+        row.update(_cached(
+            ("tsp", job.instance.name, job.tsp_time_limit,
+             _cells_key(job.instance)),
+            lambda: _tsp(job.instance, job.tsp_time_limit)))
     return row
+
+
+# Per-process cache: the bound and the baseline depend on the instance (and
+# cost model) only, not on the algorithm, so a group of jobs on one instance
+# computes them once.
+_CACHE: dict[tuple, Any] = {}
+
+
+def _cached(key: tuple, fn):
+    if key not in _CACHE:
+        if len(_CACHE) > 4096:
+            _CACHE.clear()
+        _CACHE[key] = fn()
+    return _CACHE[key]
+
+
+def _cells_key(inst: Instance) -> int:
+    return hash((inst.start, inst.target, inst.robot))
+
+
+def _lower_bound(inst: Instance, cost: CostModel) -> float:
+    import lower_bounds as lb
+
+    return lb.best_lower_bound(inst, cost=cost)
+
+
+def _tsp(inst: Instance, time_limit: float) -> dict[str, Any]:
+    import lower_bounds as lb
+
+    base = lb.tsp_paper(inst, time_limit=time_limit)
+    return {"tsp_paper": base.value, "tsp_status": base.status,
+            "tsp_gap": base.gap}
+
+
+def run_group(jobs: Sequence[Job]) -> list[dict[str, Any]]:
+    """Run the jobs of one instance in one process (shared cache)."""
+    return [run_job(j) for j in jobs]
 
 
 def _jsonable(obj: Any) -> Any:
@@ -167,7 +203,8 @@ def make_jobs(sets: dict[str, Sequence[Instance]], algorithms: Sequence[str],
               costs: Sequence[str] = ("unit",),
               params: dict[str, dict[str, Any]] | None = None,
               seeds: Sequence[int] = (0,), time_limit: float | None = None,
-              with_bounds: bool = True, with_tsp: bool = False) -> list[Job]:
+              with_bounds: bool = True, with_tsp: bool = False,
+              tsp_time_limit: float = 10.0) -> list[Job]:
     """The cross product, in a deterministic order."""
     jobs = []
     for set_name, insts in sets.items():
@@ -177,7 +214,8 @@ def make_jobs(sets: dict[str, Sequence[Instance]], algorithms: Sequence[str],
                 for c in costs:
                     for s in seeds:
                         jobs.append(Job(set_name, i, inst, alg, c, p, s,
-                                        time_limit, with_bounds, with_tsp))
+                                        time_limit, with_bounds, with_tsp,
+                                        tsp_time_limit))
     return jobs
 
 
@@ -211,6 +249,12 @@ def run(jobs: Iterable[Job], out: str | os.PathLike, *, workers: int = 0,
     done = {r.get("key") for r in read_rows(out)}
     todo = [j for j in jobs if j.key not in done]
     workers = workers or os.cpu_count() or 1
+    threads = max((int(dict(j.params).get("num_workers", 1)) for j in todo),
+                  default=1)
+    cores = os.cpu_count() or 1
+    if workers * threads > cores and scheduler is None:
+        # solver threads × workers never above the cores
+        workers = max(1, cores // threads)
     new_rows: list[dict[str, Any]] = []
     bar = _bar(len(todo), progress)
     failures = 0
@@ -236,11 +280,14 @@ def _execute(todo: list[Job], workers: int,
         for j in todo:
             yield run_job(j)
         return
+    groups: dict[tuple[str, int], list[Job]] = {}
+    for j in todo:
+        groups.setdefault((j.set_name, j.index), []).append(j)
     ex, dask_handles = _executor(workers, scheduler)
     try:
-        futures = [ex.submit(run_job, j) for j in todo]
+        futures = [ex.submit(run_group, g) for g in groups.values()]
         for f in as_completed(futures):
-            yield f.result()
+            yield from f.result()
     finally:
         ex.shutdown(wait=True)
         if dask_handles is not None:
