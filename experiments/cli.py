@@ -204,7 +204,9 @@ def cmd_bound(a: argparse.Namespace) -> int:
     }
     base = lb.tsp_paper(inst, time_limit=a.tsp_time_limit)
     out["baselines"] = {"tsp_paper": base.value}
-    out["baseline_details"] = {"tsp_paper": base.to_dict()}
+    details = base.to_dict()
+    details.pop("pairs", None)
+    out["baseline_details"] = {"tsp_paper": details}
     _print_json(out)
     return EXIT_OK
 
