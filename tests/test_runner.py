@@ -82,7 +82,6 @@ def test_killed_process_then_resume(tmp_path, small_sets):
 
 
 def test_process_pool_and_dask_agree(tmp_path, small_sets):
-    pytest.importorskip("dask.distributed")
     jobs = make_jobs({"boxy": small_sets["boxy"][:4]}, ["glc", "ch2c"])
     a = tmp_path / "pool.jsonl"
     b = tmp_path / "dask.jsonl"
