@@ -71,6 +71,7 @@ from heapq import heappop, heappush
 from typing import Any
 
 from heuristics.builder import Builder, PlanError, bfs_distances
+from instances.config import RING_ARCS
 from instances.cost import CostModel
 from instances.geometry import (
     Cell,
@@ -123,32 +124,7 @@ _RING = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1),
          (1, -1))
 
 
-def _arc_table() -> tuple[tuple[int, ...], ...]:
-    """Per 8-bit ring mask: one ring index per occupied arc that holds an
-    edge neighbour. At most one entry means removal is locally safe."""
-    table = []
-    for mask in range(256):
-        occ = [(mask >> i) & 1 for i in range(8)]
-        reps: list[int] = []
-        if all(occ):
-            reps = [0]
-        else:
-            start = next(i for i in range(8) if not occ[i])
-            rep = None
-            for s in range(1, 9):
-                i = (start + s) % 8
-                if occ[i]:
-                    if rep is None and i % 2 == 0:
-                        rep = i
-                else:
-                    if rep is not None:
-                        reps.append(rep)
-                    rep = None
-        table.append(tuple(reps))
-    return tuple(table)
-
-
-_ARCS = _arc_table()
+_ARCS = RING_ARCS
 
 
 def _arcs(tiles: set[Cell], p: Cell) -> int:

@@ -29,6 +29,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from heuristics.builder import PlanError
+from instances.config import RING_ARCS
 from instances.geometry import Cell, manhattan, neighbours
 from instances.schedule import DROPOFF, PICKUP, Op
 
@@ -430,34 +431,7 @@ def transfer(b: Builder, u: Cell, v: Cell,
 
 
 # ---------------------------------------------------------------- oracle
-def _ring_table() -> tuple[tuple[int, ...], ...]:
-    """For each 8-bit mask of the ring E, NE, N, NW, W, SW, S, SE around a
-    cell: one edge-neighbour index (0, 2, 4, 6) per maximal occupied arc
-    that holds an edge neighbour. Consecutive ring cells are 4-adjacent,
-    so the edge neighbours of one arc are joined without the centre."""
-    table = []
-    for mask in range(256):
-        occ = [(mask >> i) & 1 for i in range(8)]
-        if all(occ):
-            table.append((0,))
-            continue
-        start = next(i for i in range(8) if not occ[i])
-        reps: list[int] = []
-        rep = None
-        for s in range(1, 9):
-            i = (start + s) % 8
-            if occ[i]:
-                if rep is None and i % 2 == 0:
-                    rep = i
-            else:
-                if rep is not None:
-                    reps.append(rep)
-                rep = None
-        table.append(tuple(reps))
-    return tuple(table)
-
-
-_RING_TABLE = _ring_table()
+_RING_TABLE = RING_ARCS
 _RING = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1),
          (1, -1))
 

@@ -10,6 +10,43 @@ from collections.abc import Collection, Iterable
 
 from instances.geometry import Cell, neighbours
 
+#: The 8 cells around a cell, cyclic: E, NE, N, NW, W, SW, S, SE.
+RING: tuple[Cell, ...] = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0),
+                          (-1, -1), (0, -1), (1, -1))
+
+
+def _ring_arc_table() -> tuple[tuple[int, ...], ...]:
+    """Per 8-bit occupancy mask of :data:`RING` (bit i = ring cell i): one
+    edge-neighbour index (0, 2, 4, 6) per maximal occupied arc that holds
+    an edge neighbour. Consecutive ring cells are 4-adjacent, so the edge
+    neighbours of one arc are joined without the centre: removing the
+    centre is *locally safe* when the entry has at most one index."""
+    table = []
+    for mask in range(256):
+        occ = [(mask >> i) & 1 for i in range(8)]
+        if all(occ):
+            table.append((0,))
+            continue
+        start = next(i for i in range(8) if not occ[i])
+        reps: list[int] = []
+        rep = None
+        for s in range(1, 9):
+            i = (start + s) % 8
+            if occ[i]:
+                if rep is None and i % 2 == 0:
+                    rep = i
+            else:
+                if rep is not None:
+                    reps.append(rep)
+                rep = None
+        table.append(tuple(reps))
+    return tuple(table)
+
+
+#: :func:`_ring_arc_table`, computed once (shared by the verifier and the
+#: planners' local cut-tile tests).
+RING_ARCS: tuple[tuple[int, ...], ...] = _ring_arc_table()
+
 
 def components(cells: Iterable[Cell]) -> list[set[Cell]]:
     """Connected components (4-adjacency), largest first, ties by (y, x)."""

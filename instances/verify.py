@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from operator import index
 from typing import Any
 
+from instances.config import RING_ARCS
 from instances.cost import CostModel
 from instances.instance import Instance
 from instances.schedule import Schedule
@@ -36,37 +37,7 @@ _ADJ = frozenset((1, -1, _W, -_W))
 _RING = (_W, _W + 1, 1, -_W + 1, -_W, -_W - 1, -1, _W - 1)
 
 
-def _arc_table() -> tuple[tuple[int, ...], ...]:
-    """For each 8-bit ring mask, one ring index per occupied arc that holds
-    an edge neighbour (even index). One entry means locally safe."""
-    table = []
-    for mask in range(256):
-        occ = [(mask >> i) & 1 for i in range(8)]
-        reps: list[int] = []
-        if all(occ):
-            reps = [0]
-        else:
-            start = next(i for i in range(8) if not occ[i])
-            i = (start + 1) % 8
-            steps = 0
-            rep = None
-            while steps < 8:
-                if occ[i]:
-                    if rep is None and i % 2 == 0:
-                        rep = i
-                else:
-                    if rep is not None:
-                        reps.append(rep)
-                    rep = None
-                i = (i + 1) % 8
-                steps += 1
-            if rep is not None:
-                reps.append(rep)
-        table.append(tuple(reps))
-    return tuple(table)
-
-
-_ARCS = _arc_table()
+_ARCS = RING_ARCS
 
 
 def pack(c: tuple[int, int]) -> int:
