@@ -192,6 +192,26 @@ def _repair_tail(path: Path) -> None:
         fh.truncate(cut)
 
 
+def _drop_errors(path: Path) -> None:
+    """Remove rows of crashed runs (status ``error``) so that a resumed run
+    retries them; results (including ``failed``) are kept."""
+    if not path.exists():
+        return
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    keep = [ln for ln in lines if _status(ln) != "error"]
+    if len(keep) != len(lines):
+        from instances.io import write_atomic
+
+        write_atomic(path, "".join(keep))
+
+
+def _status(line: str) -> Any:
+    try:
+        return json.loads(line).get("status")
+    except (json.JSONDecodeError, AttributeError):
+        return None
+
+
 def _append(fh, row: dict[str, Any]) -> None:
     fh.write(json.dumps(row, separators=(",", ":"), default=str) + "\n")
     fh.flush()
@@ -246,6 +266,7 @@ def run(jobs: Iterable[Job], out: str | os.PathLike, *, workers: int = 0,
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     _repair_tail(out)
+    _drop_errors(out)
     done = {r.get("key") for r in read_rows(out)}
     todo = [j for j in jobs if j.key not in done]
     workers = workers or os.cpu_count() or 1

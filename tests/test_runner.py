@@ -111,3 +111,26 @@ def test_never_writes_unverified_rows(tmp_path, monkeypatch):
                         _bad_algorithm(inst))
     row = run_job(jobs[0])
     assert row["status"] == "error" and row["counters"] is None
+
+
+def _crashing_algorithm(instance, **_kw):
+    raise RuntimeError("boom")
+
+
+def test_crashed_rows_are_retried_on_resume(tmp_path, monkeypatch):
+    inst = Instance.from_dict({"name": "t", "start": [[0, 0], [1, 0]],
+                               "target": [[0, 0], [0, 1]]})
+    spec = registry.AlgorithmSpec("flaky", "test_runner:_crashing_algorithm",
+                                  "heuristic", "none")
+    monkeypatch.setitem(registry.ALGORITHMS, "flaky", spec)
+    jobs = make_jobs({"t": [inst]}, ["flaky", "glc"])
+    out = tmp_path / "r.jsonl"
+    rows = run(jobs, out, workers=1, progress=False)
+    assert sorted(r["status"] for r in rows) == ["error", "feasible"]
+    # The bug is fixed: the crashed run is retried, the good one kept.
+    monkeypatch.setitem(registry.ALGORITHMS, "flaky", registry.AlgorithmSpec(
+        "flaky", "heuristics.glc:glc", "heuristic", "none"))
+    new = run(jobs, out, workers=1, progress=False)
+    assert [r["algorithm"] for r in new] == ["flaky"]
+    final = read_rows(out)
+    assert len(final) == 2 and {r["status"] for r in final} == {"feasible"}
