@@ -60,6 +60,7 @@ class CpsatModel:
         self.r = {}
         self.c = {}
         for t in range(H + 1):
+            check_deadline(deadline)
             for i in range(V):
                 xv = m.new_bool_var(f"x{i}_{t}")
                 fx = tm.x_fixed(i, t)
@@ -80,6 +81,7 @@ class CpsatModel:
         self.act: dict[tuple[str, int, int], Any] = {}
         self.nop = {}
         for t in range(H):
+            check_deadline(deadline)
             for kind in (MV, PK, DP):
                 for a in range(len(arcs)):
                     if tm.action_allowed(kind, a, t):
@@ -94,6 +96,7 @@ class CpsatModel:
         all_arcs = range(len(arcs))
         self.pkany = {}
         for t in range(H + 1):
+            check_deadline(deadline)
             # invariants
             m.add_exactly_one(r[i, t] for i in range(V))
             for i in range(V):
@@ -178,6 +181,7 @@ class CpsatModel:
         step_terms: list[list] = []
         self.lm = {}
         for t in range(H):
+            check_deadline(deadline)
             mvs, pks, dps = (acts(k, t, all_arcs) for k in (MV, PK, DP))
             if tm.unit_objective:  # w * (1 - nop[t]), without constants
                 terms.append(we * sum([*mvs, *pks, *dps]))
@@ -205,6 +209,7 @@ class CpsatModel:
         z = self.z = [m.new_constant(0)] + [
             m.new_int_var(0, ub, f"z{t}") for t in range(1, H + 1)]
         for t in range(H):
+            check_deadline(deadline)
             m.add(z[t + 1] == z[t] + sum(step_terms[t]))
         if cuts:
             for t in range(1, H):

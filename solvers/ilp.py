@@ -64,6 +64,7 @@ class IlpModel:
 
         self.x, self.r, self.c = {}, {}, {}
         for t in range(H + 1):
+            check_deadline(deadline)
             for i in range(V):
                 self.x[i, t] = binvar(f"x{i}_{t}", tm.x_fixed(i, t))
                 fr = None if tm.r_allowed(i, t) else 0
@@ -75,6 +76,7 @@ class IlpModel:
         self.act: dict[tuple[str, int, int], Any] = {}
         self.nop = {}
         for t in range(H):
+            check_deadline(deadline)
             for kind in (MV, PK, DP):
                 for a in range(len(arcs)):
                     if tm.action_allowed(kind, a, t):
@@ -87,6 +89,7 @@ class IlpModel:
 
         all_arcs = range(len(arcs))
         for t in range(H + 1):
+            check_deadline(deadline)
             P += lsum(r[i, t] for i in range(V)) == 1
             for i in range(V):
                 P += r[i, t] <= x[i, t]
@@ -156,6 +159,7 @@ class IlpModel:
         step_terms: list[list] = []
         self.lm = {}
         for t in range(H):
+            check_deadline(deadline)
             mvs, pks, dps = (acts(k, t, all_arcs) for k in (MV, PK, DP))
             if tm.unit_objective:  # w * (1 - nop[t]), without constants
                 terms.append(we * lsum([*mvs, *pks, *dps]))
@@ -182,6 +186,7 @@ class IlpModel:
         z = self.z = [0] + [newvar(f"z{t}", 0, None)
                             for t in range(1, H + 1)]
         for t in range(H):
+            check_deadline(deadline)
             P += z[t + 1] == z[t] + lsum(step_terms[t])
         if cuts:
             for t in range(1, H):

@@ -160,6 +160,10 @@ def bbox_region(instance: Instance, margin: int) -> frozenset[Cell]:
     return frozenset(_box_cells(box, margin))
 
 
+#: Cell × pair evaluations above which :func:`proven_region` declines.
+REGION_WORK_LIMIT = 20_000_000
+
+
 def proven_region(instance: Instance, cost: CostModel, ub: float,
                   lb_chain: float, metric: ChainMetric | None = None
                   ) -> frozenset[Cell] | None:
@@ -181,6 +185,12 @@ def proven_region(instance: Instance, cost: CostModel, ub: float,
     margin = math.floor((k + wpd + (cost.move_loaded - alpha) * dmax)
                         / (2 * alpha) + EPS)
     margin = max(margin, 0)
+    x0, y0, x1, y1 = box
+    work = (x1 - x0 + 1 + 2 * margin) * (y1 - y0 + 1 + 2 * margin)
+    if work * len(S) * len(T) > REGION_WORK_LIMIT:
+        # Too large to enumerate (and far too large for the time-expanded
+        # models): no proven region, so no optimality claim rests on one.
+        return None
     cst = {(a, b): metric(manhattan(a, b)) for a in S for b in T}
     out = set(cells)
     for v in _box_cells(box, margin):

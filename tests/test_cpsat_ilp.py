@@ -203,3 +203,20 @@ def test_simplify_removes_undo_pairs():
         simple = timeexp.simplify(inst, sched)
         assert len(simple) <= len(ops)
         assert verify(inst, simple).ok
+
+
+@pytest.mark.parametrize("name", ["cpsat", "ilp"])
+def test_time_limit_honoured_on_large_instance(name):
+    """A bundled n = 69 instance: far too large for the time-expanded
+    model, so the run must stop near its limit with the verified
+    incumbent and never claim optimality."""
+    import time
+
+    from instances.generators import load_bundled
+
+    inst = load_bundled("boxy")[5]
+    t0 = time.perf_counter()
+    res = solve(inst, name, time_limit=3)
+    assert time.perf_counter() - t0 < 30
+    assert res.status == Status.TIMEOUT
+    assert res.schedule is not None and res.lower_bound <= res.cost
