@@ -969,6 +969,23 @@ def _phase1(b: Builder, beta: int, strategy: str, exact: str,
 
 
 # ------------------------------------------------------------ Phase II
+
+def _profile(cells, beta: int, what: str
+             ) -> tuple[int, int, dict[int, int], dict[int, int]]:
+    """Base-row ends and per-column counts above / below row ``beta`` of a
+    histogram on ``beta``; PlanError if the base row is not contiguous."""
+    row = sorted(x for x, y in cells if y == beta)
+    if not row or row[-1] - row[0] + 1 != len(row):
+        raise PlanError(f"Phase II {what} is not a histogram on β")
+    up: dict[int, int] = {}
+    down: dict[int, int] = {}
+    for x, y in cells:
+        if y > beta:
+            up[x] = up.get(x, 0) + 1
+        elif y < beta:
+            down[x] = down.get(x, 0) + 1
+    return row[0], row[-1], up, down
+
 class _Phase2:
     """Phase II between histograms sharing row β (§2.6, §2.10).
 
@@ -984,29 +1001,10 @@ class _Phase2:
                  clock: _Clock, info: dict[str, Any]):
         self.b, self.beta, self.clock, self.info = b, beta, clock, info
         self.target = target
-        tiles = b.tiles
-        row = sorted(x for x, y in tiles if y == beta)
-        if not row or row[-1] - row[0] + 1 != len(row):
-            raise PlanError("Phase II input is not a histogram on β")
-        self.bl, self.br = row[0], row[-1]
-        self.up: dict[int, int] = {}
-        self.down: dict[int, int] = {}
-        for x, y in tiles:
-            if y > beta:
-                self.up[x] = self.up.get(x, 0) + 1
-            elif y < beta:
-                self.down[x] = self.down.get(x, 0) + 1
-        trow = sorted(x for x, y in target if y == beta)
-        if not trow or trow[-1] - trow[0] + 1 != len(trow):
-            raise PlanError("Phase II target is not a histogram on β")
-        self.c1, self.c2 = trow[0], trow[-1]
-        self.tup: dict[int, int] = {}
-        self.tdown: dict[int, int] = {}
-        for x, y in target:
-            if y > beta:
-                self.tup[x] = self.tup.get(x, 0) + 1
-            elif y < beta:
-                self.tdown[x] = self.tdown.get(x, 0) + 1
+        self.bl, self.br, self.up, self.down = _profile(b.tiles, beta,
+                                                        "input")
+        self.c1, self.c2, self.tup, self.tdown = _profile(target, beta,
+                                                          "target")
 
     # ---------------------------------------------------- cells
     def _inb(self, x: int) -> bool:
