@@ -25,6 +25,7 @@ from lower_bounds.matching import (
     potential_bound,
     trip_matching_bound,
 )
+from lower_bounds.moment import moment_bound
 from lower_bounds.state import State
 from lower_bounds.trip import carried_cost, closure, trip_cost
 from lower_bounds.tsp_nbhd import count_far_bound, tsp_nbhd_bound
@@ -37,6 +38,7 @@ BOUNDS: dict[str, Bound] = {
     "count": count_bound,
     "count_far": count_far_bound,
     "potential": potential_bound,
+    "moment": moment_bound,
     "l1_matching": l1_matching_bound,
     "trip_matching": trip_matching_bound,
     "tsp_nbhd": tsp_nbhd_bound,
@@ -63,6 +65,6 @@ def best_lower_bound(instance: Instance, state: State | None = None,
 __all__ = [
     "BOUNDS", "State", "TSPBaseline", "all_bounds", "best_lower_bound",
     "carried_cost", "closure", "count_bound", "count_far_bound",
-    "l1_alpha", "l1_matching_bound", "potential_bound", "trip_cost",
-    "trip_matching_bound", "tsp_nbhd_bound", "tsp_paper",
+    "l1_alpha", "l1_matching_bound", "moment_bound", "potential_bound",
+    "trip_cost", "trip_matching_bound", "tsp_nbhd_bound", "tsp_paper",
 ]

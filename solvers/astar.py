@@ -111,6 +111,7 @@ from instances.instance import Instance
 from instances.result import Result, Status
 from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
 from instances.verify import verify
+from lower_bounds.moment import moment_value
 
 try:  # C assignment solver for the matching; pure-Python fallback below.
     from scipy.optimize import linear_sum_assignment as _lsa
@@ -295,7 +296,7 @@ class _Search:
 
     def __init__(self, instance: Instance, cost: CostModel, weight: float,
                  decay: float, max_states: int, deadline: float | None,
-                 use_region: bool):
+                 use_region: bool, use_moment: bool = True):
         self.inst = instance
         self.cost = cost
         self.me, self.ml = cost.move_empty, cost.move_loaded
@@ -316,6 +317,10 @@ class _Search:
         self.T = g.mask(instance.target)
         self.r0 = g.idx(instance.robot)
         self.tcells = sorted(instance.target)
+        self.use_moment = use_moment
+        self.tsum = [sum(c[a] for c in self.tcells) for a in (0, 1)]
+        self.tlo = [min(c[a] for c in self.tcells) for a in (0, 1)]
+        self.thi = [max(c[a] for c in self.tcells) for a in (0, 1)]
         self.scells = sorted(instance.start)
         self.mcache: dict[int, float] = {}
         self.scache: dict[int, list] = {}
@@ -375,7 +380,29 @@ class _Search:
         return self.count(mask) + self.mm * far
 
     def h(self, mask: int, r: int) -> float:
-        return max(self.M(mask), self.CF(mask, r))
+        m = self.M(mask)
+        v = max(m, self.CF(mask, r))
+        if self.use_moment and mask != self.T:
+            v = max(v, self.moment(mask, r, m))
+        return v
+
+    def moment(self, mask: int, r: int, m: float) -> float:
+        """:func:`lower_bounds.moment.moment_value` for ``(C, r)`` with
+        the trip matching ``m`` (admissible; pathmax keeps keys
+        monotone)."""
+        cells = self.grid.cells
+        sx = sy = 0
+        for i in _bits(mask):
+            x, y = cells[i]
+            sx += x
+            sy += y
+        rx, ry = cells[r]
+        n_out = (mask & ~self.T).bit_count()
+        n_in = (self.T & ~mask).bit_count()
+        return moment_value(m, self.tsum[0] - sx, self.tsum[1] - sy,
+                            (self.tlo[0] - rx, self.thi[0] - rx),
+                            (self.tlo[1] - ry, self.thi[1] - ry),
+                            n_out, n_in, False, self.cost)
 
     def is_allowed(self, q: int) -> bool:
         """Proven region test for dropping on cell index ``q``."""
@@ -603,7 +630,7 @@ class _Search:
         self.root_bound = max(h0, self.extra_root)
         if self.root_bound >= self.UB - _EPS and self.UB_has_sched:
             return True, self.UB
-        heap: list = [(self.w * h0, 0.0, start, 1)]
+        heap: list = [(self.w * h0, 0.0, start, 2)]
         info = self.info
         tick = 0
         while heap:
@@ -625,13 +652,23 @@ class _Search:
                 continue  # stale
             if g + (f - g) / self.w >= self.UB - _EPS and self.UB_has_sched:
                 continue  # cannot improve on the incumbent
-            if not exact:
+            if exact < 2:
+                # Staged evaluation: matching and count_far first (level
+                # 1), the moment bound only for states that survive it.
                 mask = key >> _SH
-                hx = self.h(mask, key & (_MAXCELLS - 1))
-                f2 = g + self.w * hx
-                if f2 > f + _EPS:
-                    heapq.heappush(heap, (f2, ng, key, 1))
-                    continue
+                r = key & (_MAXCELLS - 1)
+                if exact == 0:
+                    hx = max(self.M(mask), self.CF(mask, r))
+                    f2 = g + self.w * hx
+                    if f2 > f + _EPS:
+                        heapq.heappush(heap, (f2, ng, key, 1))
+                        continue
+                if self.use_moment and mask != self.T:
+                    hx = self.moment(mask, r, self.M(mask))
+                    f2 = g + self.w * hx
+                    if f2 > f + _EPS:
+                        heapq.heappush(heap, (f2, ng, key, 2))
+                        continue
             self.expanded += 1
             self.expand(key, g, heap)
         else:
@@ -751,7 +788,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
           decay: float = 0.5, use_glc: bool = True, region: bool = True,
           clock: str = "wall", root_bounds: bool = True,
           warm: float = 0.1, warm_weight: float = 2.0,
-          **params: Any) -> Result:
+          moment: bool = True, **params: Any) -> Result:
     """Exact (``weight = 1``) or bounded-suboptimal A* scheduler.
 
     Parameters
@@ -789,6 +826,9 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     root_bounds : bool
         Also take ``lower_bounds.best_lower_bound`` (when importable) as a
         bound at the root; it can only raise the reported lower bound.
+    moment : bool
+        Also use :func:`lower_bounds.moment.moment_bound` in the heuristic
+        (admissible; the search re-opens states, so optimality holds).
     clock : str
         ``"wall"`` (default) or ``"process"``: which clock ``time_limit``
         counts (process time makes benchmarks fair on a shared CPU).
@@ -804,7 +844,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     cost = cost or CostModel.unit()
     t0, p0 = time.perf_counter(), time.process_time()
     prm = dict(params, weight=weight, max_states=max_states, region=region,
-               clock=clock, warm=warm)
+               clock=clock, warm=warm, moment=moment)
     name = instance.name
     if instance.start == instance.target:
         return Result("astar", name, Status.OPTIMAL,
@@ -830,7 +870,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         # Warm start: a short weighted run for a better incumbent (which
         # also tightens the proven region and the f >= UB pruning).
         ws = _Search(instance, cost, warm_weight, 1.0, max_states,
-                     now() + warm * time_limit, region)
+                     now() + warm * time_limit, region, moment)
         ws.clock = now
         ws.extra_root = extra
         _setup(ws, seed_sched, seed_cost, upper)
@@ -849,7 +889,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     else:
         ws = None  # free the warm run's tables before the exact run
         s = _Search(instance, cost, weight, decay, max_states, deadline,
-                    region)
+                    region, moment)
         s.clock = now
         s.extra_root = extra
         _setup(s, seed_sched, seed_cost, upper)

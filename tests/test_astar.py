@@ -13,7 +13,7 @@ import pytest
 
 from instances import CostModel, Instance, Status, verify
 from instances.geometry import neighbours
-from solvers.astar import _SH, TripMetric, _Search, astar
+from solvers.astar import _SH, TripMetric, _bits, _Search, astar
 from solvers.bfs import bfs_optimum, bfs_search
 from solvers.registry import solve
 from tests.shapes import random_instance, special_instances
@@ -153,13 +153,15 @@ def test_initial_and_upper() -> None:
 
 def test_heuristic_consistent_on_macro_edges() -> None:
     """h(s) <= c(s, s') + h(s') on every edge the expansion generates,
-    h = 0 at goals, and the root bound is <= the optimum."""
+    h = 0 at goals, and the root bound is <= the optimum (the matching and
+    count_far part; the moment bound is only admissible, tested below)."""
     costs = (CostModel.unit(), CostModel.lam(0.5),
              CostModel.expensive_pickup(3), CostModel(1.0, 0.5, 0.25, 0.0))
     rng = random.Random(4)
     for k, inst in enumerate(_instances(24, 6, 41)):
         cost = costs[k % len(costs)]
-        s = _Search(inst, cost, 1.0, 1.0, 10**6, None, False)
+        s = _Search(inst, cost, 1.0, 1.0, 10**6, None, False,
+                    use_moment=False)
         assert s.h(s.T, s.grid.idx(min(inst.target))) == 0
         key = (s.S << _SH) | s.r0
         s.info[key] = (0.0, -1, -1)
@@ -179,6 +181,30 @@ def test_heuristic_consistent_on_macro_edges() -> None:
         if k % 4 == 0:
             opt = bfs_optimum(inst, cost=cost)
             assert s.h(s.S, s.r0) <= opt + 1e-9
+
+
+def test_moment_heuristic_admissible_on_search_states() -> None:
+    """With the moment bound, h(C, r) <= the brute-force optimum from
+    (C, r) on states the expansion generates (unit and weighted)."""
+    costs = (CostModel.unit(), CostModel.expensive_pickup(3),
+             CostModel(1.0, 0.5, 0.25, 0.0))
+    rng = random.Random(5)
+    checked = 0
+    for k, inst in enumerate(_instances(18, 5, 43)):
+        cost = costs[k % len(costs)]
+        s = _Search(inst, cost, 1.0, 1.0, 10**6, None, False)
+        key = (s.S << _SH) | s.r0
+        s.info[key] = (0.0, -1, -1)
+        heap: list = []
+        s.expand(key, 0.0, heap)
+        for _f, _ng, k2, _ex in rng.sample(heap, min(3, len(heap))):
+            mask, r = k2 >> _SH, k2 & ((1 << _SH) - 1)
+            cells = frozenset(s.grid.cells[i] for i in _bits(mask))
+            sub = Instance(cells, inst.target, s.grid.cells[r])
+            opt = bfs_optimum(sub, cost=cost)
+            assert s.h(mask, r) <= opt + 1e-9
+            checked += 1
+    assert checked >= 30
 
 
 def test_trip_metric_closed_form() -> None:

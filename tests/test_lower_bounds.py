@@ -29,6 +29,7 @@ from lower_bounds import (
     carried_cost,
     count_far_bound,
     l1_matching_bound,
+    moment_bound,
     trip_cost,
     trip_matching_bound,
     tsp_nbhd_bound,
@@ -387,3 +388,71 @@ def test_tsp_paper_is_not_a_lower_bound():
     assert best_lower_bound(inst) <= opt
     d = r.to_dict()
     assert d["value"] == 22 and len(d["pairs"]) == 3
+
+
+# ---------------------------------------------------------------- moment
+def _moment(s: State) -> tuple[int, int]:
+    """Tile moment per axis, a carried tile counted at the robot."""
+    mx = sum(c[0] for c in s.tiles) + (s.robot[0] if s.carrying else 0)
+    my = sum(c[1] for c in s.tiles) + (s.robot[1] if s.carrying else 0)
+    return mx, my
+
+
+def test_moment_stop_lemma_on_random_walks():
+    """The lemma behind moment_bound: the pickups and dropoffs made while
+    the robot stays on one cell gain at most 2 (and lose at most 2) of
+    moment per axis; loaded moves gain their Δ, empty moves nothing."""
+    rng = random.Random(21)
+    stops = 0
+    for inst in sample(40, 8, 3, 6):
+        walk = random_walk(inst, 60, rng)
+        gain = [0, 0]
+        for s, _w, t in walk:
+            (ax, ay), (bx, by) = _moment(s), _moment(t)
+            if s.robot != t.robot:  # a move
+                dx = t.robot[0] - s.robot[0]
+                dy = t.robot[1] - s.robot[1]
+                if s.carrying:
+                    assert (bx - ax, by - ay) == (dx, dy)
+                else:
+                    assert (bx - ax, by - ay) == (0, 0)
+                assert all(-2 <= g <= 2 for g in gain), gain
+                gain = [0, 0]
+                stops += 1
+            else:
+                gain[0] += bx - ax
+                gain[1] += by - ay
+        assert all(-2 <= g <= 2 for g in gain), gain
+    assert stops > 500
+
+
+def test_moment_bound_strictly_stronger_somewhere():
+    """moment_bound is never below trip_matching (it takes it as a term)
+    and beats it on some separated instances, staying ≤ the optimum."""
+    rng = random.Random(22)
+    stronger = 0
+    for _ in range(40):
+        inst = random_instance(rng.randint(4, 5), rng, "separated")
+        tm = trip_matching_bound(inst)
+        mb = moment_bound(inst)
+        assert mb >= tm - EPS
+        if mb > tm + EPS:
+            stronger += 1
+            assert mb <= brute.optimum(inst) + EPS
+    assert stronger >= 3
+
+
+def test_moment_relaxed_axes_below_exact_grid(monkeypatch):
+    """The large-range fallback (axes relaxed apart) never exceeds the
+    exact grid minimum and never drops below the trip matching."""
+    import lower_bounds.moment as mod
+    rng = random.Random(23)
+    for k in range(60):
+        inst = random_instance(rng.randint(3, 9), rng, KINDS[k % 3])
+        cost = [None, *WEIGHTED.values()][k % 5]
+        exact = mod.moment_bound(inst, cost=cost)
+        monkeypatch.setattr(mod, "GRID_MAX", 0)
+        relaxed = mod.moment_bound(inst, cost=cost)
+        monkeypatch.setattr(mod, "GRID_MAX", 250_000)
+        assert trip_matching_bound(inst, cost=cost) - EPS <= relaxed
+        assert relaxed <= exact + EPS

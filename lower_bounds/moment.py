@@ -1,0 +1,160 @@
+"""The moment–stop bound: tiles can outrun the robot only two cells per
+stop (new in tilemover; proof below).
+
+Fix an axis, say x. For a state let ``X = Σ_{t∈T} t_x − Σ_{tiles} t_x``
+(a carried tile counts at the robot's cell): the moment the tiles still
+have to gain. Every operation changes the moment by the *gain* of the one
+tile it moves:
+
+* a pickup of p from the robot cell a gains ``a_x − p_x ∈ {−1, 0, 1}``,
+  a dropoff on q from a gains ``q_x − a_x``;
+* a loaded move gains its own ``Δx`` (the carried tile moves with the
+  robot); an empty move gains 0.
+
+A *stop* is a maximal run of operations with the robot on one cell a.
+*Lemma:* the pickups and dropoffs of one stop gain at most 2 together.
+Only a pickup from ``W = a − x̂`` or a dropoff on ``E = a + x̂`` gains
++1, a dropoff on W or a pickup from E gains −1, the rest 0. At W
+pickups and dropoffs alternate (a pickup empties W, only a dropoff refills
+it), so W's operations gain ≤ 1; likewise E's. ∎
+
+Write ``G_x, G_y`` for the total gains of all stops per axis and ``F_x,
+F_y`` for the net displacement of the loaded moves, so ``X = G_x + F_x``
+and ``Y = G_y + F_y``. For a completion with ``P`` pickups, ``D``
+dropoffs (``D = P + [carrying]``), ``L`` loaded and ``E`` empty moves:
+
+1. ``P + D ≥ |G_x| + |G_y|`` (an operation gains ≤ 1 on one axis),
+   ``P ≥ |Out|``, ``D ≥ |In|``;
+2. at least ``⌈max(|G_x|, |G_y|)/2⌉`` stops gain something (lemma), and
+   distinct stops are separated by moves: ``L + E ≥ s`` with ``s =
+   ⌈max(|G_x|, |G_y|)/2⌉ − 1``;
+3. ``L ≥ |F_x| + |F_y|``; the empty moves make up the rest of the
+   robot's own displacement, which ends on a cell of T: ``E ≥ e =
+   dist(F_x, R_x) + dist(F_y, R_y)``, ``R_x = [min_T x − r_x, max_T x −
+   r_x]`` (likewise y);
+4. ``pk·P + dp·D + ml·L ≥ TM``, the trip matching (its chain argument
+   counts exactly the pickups, dropoffs and loaded moves).
+
+So ``cost ≥ min_{G, L} max(TM, hand(G) + ml·L) + me·max(e, s − L)``
+over ``L ≥ |F|``, with ``hand(G)`` the cheapest ``pk·P + dp·D`` under 1.
+For fixed G this is convex piecewise linear in L (evaluated at its
+breakpoints); over G it is non-decreasing outside ``[min(0, X, X − max
+R_x), max(0, X, X − min R_x)]`` (each unit further raises ``|F|`` or
+``e`` by 1 and ``s`` by ≤ 1/2), which is scanned, likewise for y. Valid
+for every cost model with non-negative weights, any state.
+
+What it captures that the matchings do not: the robot's own travel along
+with the tiles. On separated random instances it adds 5–12 % to the trip
+matching (n = 10–30, ``benchmarks/bench_bounds.py``); it is no stronger
+on tiny ones. It is loose where the robot cannot follow the tiles (a
+domino ``{0, 1} → {D, D+1}``: bound 2D, optimum 3D, because a loaded move
+needs a tile to step on), and it cannot see full return walks: a 3-tile
+line crawls lengthwise at cost equal to its matching, and two-wide bands
+sweep at 1.5 × the matching, so no bound built only from moments and
+matchings can charge 2 × the matching.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from instances.cost import CostModel
+from instances.instance import Instance
+from lower_bounds.matching import trip_matching_bound
+from lower_bounds.state import State, out_in, resolve
+
+
+def _gains(X: int, lo: int, hi: int) -> np.ndarray:
+    return np.arange(min(0, X, X - hi), max(0, X, X - lo) + 1)
+
+
+def _outside(f: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    return np.maximum(lo - f, 0) + np.maximum(f - hi, 0)
+
+
+#: Above this many ``(G_x, G_y)`` pairs the two axes are relaxed apart.
+GRID_MAX = 250_000
+
+
+def moment_value(tm: float, X: int, Y: int, rx: tuple[int, int],
+                 ry: tuple[int, int], n_out: int, n_in: int,
+                 carrying: bool, cost: CostModel) -> float:
+    """The bound of the module from its ingredients: ``tm`` the trip
+    matching, ``(X, Y)`` the moment still to gain, ``rx``/``ry`` the
+    robot's allowed net displacement per axis.
+
+    The ``(G_x, G_y)`` grid is scanned exactly when it has at most
+    :data:`GRID_MAX` points. Beyond, the result is the larger of two
+    relaxations that drop one axis's terms (they only lower ``|G|``,
+    ``|F|``, ``e`` and ``s``, so each is ≤ the exact value): still valid,
+    O(range) time.
+    """
+    gx = _gains(X, *rx)
+    gy = _gains(Y, *ry)
+    if len(gx) * len(gy) <= GRID_MAX:
+        return _grid_min(tm, X, Y, rx, ry, gx[:, None], gy[None, :],
+                         n_out, n_in, carrying, cost)
+    return max(
+        _grid_min(tm, X, Y, rx, ry, gx, None, n_out, n_in, carrying, cost),
+        _grid_min(tm, X, Y, rx, ry, None, gy, n_out, n_in, carrying, cost))
+
+
+def _grid_min(tm: float, X: int, Y: int, rx: tuple[int, int],
+              ry: tuple[int, int], gx: np.ndarray | None,
+              gy: np.ndarray | None, n_out: int, n_in: int,
+              carrying: bool, cost: CostModel) -> float:
+    """Minimum over the given gains; an axis given as ``None`` is
+    relaxed (its gain, loaded and empty terms set to 0)."""
+    pk, dp = cost.pickup, cost.dropoff
+    ml, me = cost.move_loaded, cost.move_empty
+    c = 1 if carrying else 0
+    zero = np.zeros(1, dtype=np.int64)
+    ax_ = np.abs(gx) if gx is not None else zero
+    ay_ = np.abs(gy) if gy is not None else zero
+    a = ax_ + ay_
+    p = np.maximum(max(n_out, n_in - c, 0), (a - c + 1) // 2)
+    hand = (pk + dp) * p + dp * c
+    F = zero
+    e = zero
+    if gx is not None:
+        fx = X - gx
+        F = F + np.abs(fx)
+        e = e + _outside(fx, *rx)
+    if gy is not None:
+        fy = Y - gy
+        F = F + np.abs(fy)
+        e = e + _outside(fy, *ry)
+    s = np.maximum((np.maximum(ax_, ay_) + 1) // 2 - 1, 0)
+    best = None
+    cands = [F, np.maximum(F, s - e)]
+    if ml > 0:
+        cands.append(np.maximum(F, (tm - hand) / ml))
+    for L in cands:
+        v = np.maximum(tm, hand + ml * L) + me * np.maximum(e, s - L)
+        best = v if best is None else np.minimum(best, v)
+    return float(np.min(best))
+
+
+def moment_bound(instance: Instance, state: State | None = None,
+                 cost: CostModel | None = None) -> float | None:
+    """The moment–stop bound (module docstring: statement and proof).
+
+    Valid for every cost model with non-negative weights and for any
+    state (carrying included); never below the trip matching.
+    """
+    state, cost = resolve(instance, state, cost)
+    out, inn = out_in(instance, state)
+    if not out and not inn:
+        return 0.0
+    tm = trip_matching_bound(instance, state, cost) or 0.0
+    r = state.robot
+    xy, rng = [], []
+    for ax in (0, 1):
+        have = sum(c[ax] for c in state.tiles)
+        if state.carrying:
+            have += r[ax]
+        xy.append(sum(c[ax] for c in instance.target) - have)
+        coords = [c[ax] for c in instance.target]
+        rng.append((min(coords) - r[ax], max(coords) - r[ax]))
+    return moment_value(tm, xy[0], xy[1], rng[0], rng[1], len(out),
+                        len(inn), state.carrying, cost)
