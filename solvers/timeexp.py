@@ -483,14 +483,19 @@ def _robot_before(instance: Instance, ops: list[Op]) -> Cell:
 
 
 HEURISTICS = ("glc", "mwpm", "rrt", "ch2c")
+#: Weighted A* also seeds the exact models up to this many tiles: its
+#: incumbent shrinks the proven region and horizon (n = 6: ≈ 5× fewer
+#: cells, horizon 59 instead of 81).
+ASTAR_SEED_MAX_N = 16
 
 
 def heuristic_schedule(instance: Instance, cost: CostModel,
                        time_limit: float | None, seed: int
                        ) -> tuple[Schedule | None, str]:
     """The cheapest verified schedule of the heuristics in
-    :data:`HEURISTICS` that can be imported (each gets at most 5 s and
-    an equal share of ``time_limit``); ``(None, why)`` if none works."""
+    :data:`HEURISTICS` that can be imported, and of weighted A* (w = 1.5)
+    up to :data:`ASTAR_SEED_MAX_N` tiles (each gets at most 5 s and an
+    equal share of ``time_limit``); ``(None, why)`` if none works."""
     import importlib
 
     best: Schedule | None = None
@@ -499,14 +504,21 @@ def heuristic_schedule(instance: Instance, cost: CostModel,
     notes = []
     each = 5.0 if time_limit is None else min(
         5.0, max(time_limit, 0.0) / (2 * len(HEURISTICS)))
-    for name in HEURISTICS:
+    for name in (*HEURISTICS, "astar"):
+        extra: dict[str, Any] = {}
+        pkg = "heuristics"
+        if name == "astar":  # weighted A*: near-optimal on small inputs
+            if instance.n > ASTAR_SEED_MAX_N:
+                continue
+            pkg, extra = "solvers", {"weight": 1.5}
         try:
-            fn = getattr(importlib.import_module(f"heuristics.{name}"), name)
+            fn = getattr(importlib.import_module(f"{pkg}.{name}"), name)
         except (ImportError, AttributeError):
             notes.append(f"{name} unavailable")
             continue
         try:
-            res = fn(instance, cost=cost, time_limit=each, seed=seed)
+            res = fn(instance, cost=cost, time_limit=each, seed=seed,
+                     **extra)
         except Exception as exc:
             notes.append(f"{name} failed: {type(exc).__name__}")
             continue
