@@ -71,7 +71,7 @@ from heapq import heappop, heappush
 from typing import Any
 
 from heuristics.builder import Builder, PlanError, bfs_distances
-from instances.config import RING_ARCS
+from instances.config import RING, RING_ARCS, lockstep_split
 from instances.cost import CostModel
 from instances.geometry import (
     Cell,
@@ -120,8 +120,7 @@ def _yx(c: Cell) -> tuple[int, int]:
 
 # ------------------------------------------------------------ removability
 # The 8 ring cells around p, cyclic: E, NE, N, NW, W, SW, S, SE.
-_RING = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1),
-         (1, -1))
+_RING = RING
 
 
 _ARCS = RING_ARCS
@@ -155,80 +154,8 @@ def removable(tiles: set[Cell], p: Cell, budget: int = 4096) -> bool:
         return True
     if not reps:
         return False
-    k = len(reps)
     starts = [(x + _RING[i][0], y + _RING[i][1]) for i in reps]
-    if k == 2:
-        return _two_groups(tiles, p, starts[0], starts[1], budget)
-    owner = {c: j for j, c in enumerate(starts)}
-    owner[p] = -1  # never enter p
-    root = list(range(k))
-
-    def find(j: int) -> int:
-        while root[j] != j:
-            root[j] = root[root[j]]
-            j = root[j]
-        return j
-
-    fronts = [deque([c]) for c in starts]
-    live = [1] * k
-    classes = k
-    steps = 0
-    while True:
-        for j in range(k):
-            fr = fronts[j]
-            if not fr:
-                continue
-            cx, cy = fr.popleft()
-            steps += 1
-            if steps > budget:
-                return False
-            for nb in ((cx + 1, cy), (cx, cy + 1), (cx - 1, cy),
-                       (cx, cy - 1)):
-                if nb not in tiles:
-                    continue
-                o = owner.get(nb)
-                if o is None:
-                    owner[nb] = j
-                    fr.append(nb)
-                elif o >= 0:
-                    a, b = find(o), find(j)
-                    if a != b:
-                        root[a] = b
-                        live[b] += live[a]
-                        classes -= 1
-                        if classes == 1:
-                            return True
-            if not fr:
-                rj = find(j)
-                live[rj] -= 1
-                if live[rj] == 0:
-                    return False
-
-
-def _two_groups(tiles: set[Cell], p: Cell, a: Cell, c: Cell,
-                budget: int) -> bool:
-    """Lock-step search from two neighbour groups of p, p excluded."""
-    owner = {p: -1, a: 0, c: 1}
-    fronts = (deque([a]), deque([c]))
-    steps = 0
-    while True:
-        for j in (0, 1):
-            fr = fronts[j]
-            cx, cy = fr.popleft()
-            steps += 1
-            if steps > budget:
-                return False
-            for nb in ((cx + 1, cy), (cx, cy + 1), (cx - 1, cy),
-                       (cx, cy - 1)):
-                if nb in tiles:
-                    o = owner.get(nb)
-                    if o is None:
-                        owner[nb] = j
-                        fr.append(nb)
-                    elif o == 1 - j:
-                        return True
-            if not fr:
-                return False
+    return bool(lockstep_split(tiles, p, starts, budget)[0])
 
 
 #: Radius around a cycle-closing drop within which cached "cut" answers

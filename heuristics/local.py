@@ -29,7 +29,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from heuristics.builder import PlanError
-from instances.config import RING_ARCS
+from instances.config import RING, RING_ARCS, lockstep_split
 from instances.geometry import Cell, manhattan, neighbours
 from instances.schedule import DROPOFF, PICKUP, Op
 
@@ -432,8 +432,8 @@ def transfer(b: Builder, u: Cell, v: Cell,
 
 # ---------------------------------------------------------------- oracle
 _RING_TABLE = RING_ARCS
-_RING = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1),
-         (1, -1))
+# The 8 ring cells around p, cyclic: E, NE, N, NW, W, SW, S, SE.
+_RING = RING
 
 
 class RemovableOracle:
@@ -517,56 +517,12 @@ class RemovableOracle:
 
     def _lockstep(self, t: Cell, reps: list[Cell],
                   budget: int) -> bool | None:
-        tiles = self.tiles
-        k = len(reps)
-        owner: dict[Cell, int] = {t: -1}
-        uf = list(range(k))
-
-        def find(i: int) -> int:
-            while uf[i] != i:
-                uf[i] = uf[uf[i]]
-                i = uf[i]
-            return i
-
-        queues = [deque([r]) for r in reps]
-        for i, r in enumerate(reps):
-            owner[r] = i
-        classes = k
-        visited = k
-        while True:
-            for i in range(k):
-                q = queues[i]
-                if not q:
-                    continue
-                cx, cy = q.popleft()
-                for nb in ((cx + 1, cy), (cx, cy + 1), (cx - 1, cy),
-                           (cx, cy - 1)):
-                    if nb not in tiles:
-                        continue
-                    o = owner.get(nb)
-                    if o is None:
-                        owner[nb] = i
-                        q.append(nb)
-                        visited += 1
-                    elif o >= 0:
-                        a, b = find(i), find(o)
-                        if a != b:
-                            uf[a] = b
-                            classes -= 1
-                            if classes == 1:
-                                self.work += visited
-                                return True
-            # A class whose queues are all empty is a finished component.
-            for root in {find(i) for i in range(k)}:
-                if all(not queues[i] for i in range(k) if find(i) == root):
-                    self.work += visited
-                    w = {c for c, o in owner.items()
-                         if o >= 0 and find(o) == root}
-                    self._store(t, w)
-                    return False
-            if visited > budget:
-                self.work += visited
-                return None
+        res, w, work = lockstep_split(self.tiles, t, reps, budget,
+                                      witness=True)
+        self.work += work
+        if res is False and w is not None:
+            self._store(t, w)
+        return res
 
     def _store(self, t: Cell, w: set[Cell]) -> None:
         total = sum(len(x) for x in self.wit.values()) + len(w)

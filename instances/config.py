@@ -6,7 +6,7 @@ All functions take any iterable/set of cells; none mutates its input.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Collection, Iterable
+from collections.abc import Collection, Iterable, Sequence
 
 from instances.geometry import Cell, neighbours
 
@@ -46,6 +46,107 @@ def _ring_arc_table() -> tuple[tuple[int, ...], ...]:
 #: :func:`_ring_arc_table`, computed once (shared by the verifier and the
 #: planners' local cut-tile tests).
 RING_ARCS: tuple[tuple[int, ...], ...] = _ring_arc_table()
+
+
+def lockstep_split(tiles: Collection[Cell], p: Cell,
+                   starts: Sequence[Cell], budget: int,
+                   witness: bool = False
+                   ) -> tuple[bool | None, set[Cell] | None, int]:
+    """Is ``p`` a cut tile? Lock-step searches over ``tiles − {p}``.
+
+    ``starts`` holds one tile per locally separated neighbour group of p
+    (from :data:`RING_ARCS`); ``tiles`` must be connected. The searches
+    advance one cell each in turn; groups that touch merge (union–find).
+    Returns ``(True, None, work)`` when all groups meet (p is removable),
+    ``(False, W, work)`` when a class of groups is exhausted first — W
+    (only with ``witness``) is its cells, a union of components of
+    ``tiles − {p}``, so p is a cut tile — and ``(None, None, work)`` when
+    more than ``budget`` cells were expanded. ``work`` counts expansions.
+    The cost is about ``k·|smallest side|`` for k groups.
+    """
+    k = len(starts)
+    if k <= 1:
+        return True, None, 0
+    if k == 2:
+        return _lockstep2(tiles, p, starts[0], starts[1], budget, witness)
+    owner: dict[Cell, int] = {c: j for j, c in enumerate(starts)}
+    owner[p] = -1  # never enter p
+    root = list(range(k))
+
+    def find(j: int) -> int:
+        while root[j] != j:
+            root[j] = root[root[j]]
+            j = root[j]
+        return j
+
+    fronts = [deque([c]) for c in starts]
+    live = [1] * k  # non-empty frontiers per class root
+    classes = k
+    work = 0
+    while True:
+        for j in range(k):
+            fr = fronts[j]
+            if not fr:
+                continue
+            cx, cy = fr.popleft()
+            work += 1
+            if work > budget:
+                return None, None, work
+            for nb in ((cx + 1, cy), (cx, cy + 1), (cx - 1, cy),
+                       (cx, cy - 1)):
+                if nb not in tiles:
+                    continue
+                o = owner.get(nb)
+                if o is None:
+                    owner[nb] = j
+                    fr.append(nb)
+                elif o >= 0:
+                    a, b = find(o), find(j)
+                    if a != b:
+                        root[a] = b
+                        live[b] += live[a]
+                        classes -= 1
+                        if classes == 1:
+                            return True, None, work
+            if not fr:
+                rj = find(j)
+                live[rj] -= 1
+                if live[rj] == 0:
+                    w = None
+                    if witness:
+                        w = {c for c, o in owner.items()
+                             if o >= 0 and find(o) == rj}
+                    return False, w, work
+
+
+def _lockstep2(tiles: Collection[Cell], p: Cell, a: Cell, c: Cell,
+               budget: int, witness: bool
+               ) -> tuple[bool | None, set[Cell] | None, int]:
+    """:func:`lockstep_split` for two groups (the common case), without
+    the union–find."""
+    owner = {p: -1, a: 0, c: 1}
+    fronts = (deque([a]), deque([c]))
+    work = 0
+    while True:
+        for j in (0, 1):
+            fr = fronts[j]
+            cx, cy = fr.popleft()
+            work += 1
+            if work > budget:
+                return None, None, work
+            for nb in ((cx + 1, cy), (cx, cy + 1), (cx - 1, cy),
+                       (cx, cy - 1)):
+                if nb in tiles:
+                    o = owner.get(nb)
+                    if o is None:
+                        owner[nb] = j
+                        fr.append(nb)
+                    elif o == 1 - j:
+                        return True, None, work
+            if not fr:
+                w = ({q for q, o in owner.items() if o == j}
+                     if witness else None)
+                return False, w, work
 
 
 def components(cells: Iterable[Cell]) -> list[set[Cell]]:

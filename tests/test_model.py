@@ -12,8 +12,11 @@ import pytest
 
 from instances import CostModel, Instance, default_robot
 from instances.config import (
+    RING,
+    RING_ARCS,
     articulation_points,
     is_two_scaled,
+    lockstep_split,
     removable_tiles,
     scale_cells,
 )
@@ -71,6 +74,40 @@ def test_articulation_points_match_networkx():
         assert rem == (set() if len(cells) == 1 else set(cells) - want)
         nontrivial += bool(want)
     assert nontrivial > 100
+
+
+def test_lockstep_split_matches_networkx():
+    """The shared lock-step cut test (used by CH2C and the GLC oracle):
+    its verdict equals networkx's, a witness is a union of components of
+    ``C − {p}`` that leaves some tile outside, and a tiny budget gives
+    None instead of a wrong answer."""
+    rng = random.Random(31)
+    ring8 = RING
+    decided = unknown = 0
+    for cells in shapes(rng):
+        if len(cells) < 3:
+            continue
+        cut = set(nx.articulation_points(grid(cells)))
+        for p in cells:
+            mask = sum(1 << i for i, (dx, dy) in enumerate(ring8)
+                       if (p[0] + dx, p[1] + dy) in cells)
+            starts = [(p[0] + ring8[i][0], p[1] + ring8[i][1])
+                      for i in RING_ARCS[mask]]
+            res, w, _ = lockstep_split(cells, p, starts, 10**9, True)
+            assert res is (p not in cut), (sorted(cells), p)
+            if res is False:
+                rest = grid(cells - {p})
+                comps = [set(c) for c in nx.connected_components(rest)]
+                assert w and all(c <= w or not (c & w) for c in comps)
+                assert w | {p} != cells
+            small, _, work = lockstep_split(cells, p, starts, 1)
+            if small is None:
+                unknown += 1
+                assert work == 2
+            else:
+                assert small is res
+            decided += 1
+    assert decided > 3000 and unknown > 100
 
 
 def test_articulation_points_large_is_iterative():
