@@ -18,7 +18,7 @@ since otherwise an empty walk on ``C ⊇ C∖{p}`` is never worse. The goal is
 
 Heuristic (consistent for any :class:`~instances.cost.CostModel`)
 -----------------------------------------------------------------
-``h(C, r) = max(M(C), CF(C, r))`` with ``Out = C∖T``, ``In = T∖C``:
+``h(C, r) = max(M(C), CF(C, r), moment)`` with ``Out = C∖T``, ``In = T∖C``:
 
 * ``M(C)``: min-cost perfect matching ``Out → In`` under the trip metric
   ``L(d) = min_{k≥1} k·(pk+dp) + ml·max(d − 2k, d mod 2)`` (``L(0) = 0``),
@@ -35,6 +35,15 @@ Heuristic (consistent for any :class:`~instances.cost.CostModel`)
   needs a pickup, every cell of In a dropoff, and the robot must stand
   next to each of them. One trip lowers the count part by at most
   ``pk + dp`` and the far part by at most its number of moves: consistent.
+* ``moment`` (on by default): :func:`lower_bounds.moment.moment_value`,
+  the moment–stop bound coupled with ``M``. It is admissible but not
+  consistent, so the search re-opens states that are reached again more
+  cheaply; the termination test (open minimum ≥ incumbent) needs
+  admissibility only. It is evaluated in a second stage, only for states
+  that survive ``max(M, CF)`` at the top of the heap. Measured: at n = 8
+  it halves the expansions but costs about as much time as it saves; in
+  the weighted anytime mode it finds better incumbents (n = 20: 254 vs
+  275, 599 vs 636, 119 vs 139 after 20 s).
 
 Only Z² distances enter, never walks through the current tiles (later
 drops may build shortcuts). ``M`` depends on ``C`` only and is cached on
