@@ -16,7 +16,7 @@ robot; it is generated only when loaded moves are cheaper than empty ones,
 since otherwise an empty walk on ``C ⊇ C∖{p}`` is never worse. The goal is
 ``C = T``: moves after the last dropoff are not needed.
 
-Heuristic (consistent for any :class:`~instances.cost.CostModel`)
+Heuristic (admissible for any :class:`~instances.cost.CostModel`)
 -----------------------------------------------------------------
 ``h(C, r) = max(M(C), CF(C, r), moment)`` with ``Out = C∖T``, ``In = T∖C``:
 
@@ -805,7 +805,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     instance : Instance
         Obstacles are supported (no drop on an obstacle).
     cost : CostModel
-        Any non-negative weights; the heuristic is consistent for it.
+        Any non-negative weights; the heuristic is admissible for it.
     time_limit : float, optional
         Seconds of search (the GLC seed takes at most a tenth of it).
     seed : int
