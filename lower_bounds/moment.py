@@ -33,9 +33,13 @@ dropoffs (``D = P + [carrying]``), ``L`` loaded and ``E`` empty moves:
    dist(F_x, R_x) + dist(F_y, R_y)``, ``R_x = [min_T x − r_x, max_T x −
    r_x]`` (likewise y);
 4. ``pk·P + dp·D + ml·L ≥ TM``, the trip matching (its chain argument
-   counts exactly the pickups, dropoffs and loaded moves).
+   counts exactly the pickups, dropoffs and loaded moves);
+5. ``L + E ≥ travel``: the robot must stand next to every cell of
+   ``Out ∪ In``, so per axis it must reach their minimum + 1 and maximum
+   − 1 and end on T (:func:`travel_moves`, exact in one dimension).
 
-So ``cost ≥ min_{G, L} max(TM, hand(G) + ml·L) + me·max(e, s − L)``
+So ``cost ≥ min_{G, L} max(TM, hand(G) + ml·L) + me·max(e, S − L)``
+with ``S = max(s, travel)``
 over ``L ≥ |F|``, with ``hand(G)`` the cheapest ``pk·P + dp·D`` under 1.
 For fixed G this is convex piecewise linear in L (evaluated at its
 breakpoints); over G it is non-decreasing outside ``[min(0, X, X − max
@@ -78,10 +82,12 @@ GRID_MAX = 250_000
 
 def moment_value(tm: float, X: int, Y: int, rx: tuple[int, int],
                  ry: tuple[int, int], n_out: int, n_in: int,
-                 carrying: bool, cost: CostModel) -> float:
+                 carrying: bool, cost: CostModel, travel: int = 0
+                 ) -> float:
     """The bound of the module from its ingredients: ``tm`` the trip
     matching, ``(X, Y)`` the moment still to gain, ``rx``/``ry`` the
-    robot's allowed net displacement per axis.
+    robot's allowed net displacement per axis, ``travel`` a proven lower
+    bound on the number of moves (:func:`travel_moves`).
 
     The ``(G_x, G_y)`` grid is scanned exactly when it has at most
     :data:`GRID_MAX` points. Beyond, the result is the larger of two
@@ -93,16 +99,18 @@ def moment_value(tm: float, X: int, Y: int, rx: tuple[int, int],
     gy = _gains(Y, *ry)
     if len(gx) * len(gy) <= GRID_MAX:
         return _grid_min(tm, X, Y, rx, ry, gx[:, None], gy[None, :],
-                         n_out, n_in, carrying, cost)
+                         n_out, n_in, carrying, cost, travel)
     return max(
-        _grid_min(tm, X, Y, rx, ry, gx, None, n_out, n_in, carrying, cost),
-        _grid_min(tm, X, Y, rx, ry, None, gy, n_out, n_in, carrying, cost))
+        _grid_min(tm, X, Y, rx, ry, gx, None, n_out, n_in, carrying, cost,
+                  travel),
+        _grid_min(tm, X, Y, rx, ry, None, gy, n_out, n_in, carrying, cost,
+                  travel))
 
 
 def _grid_min(tm: float, X: int, Y: int, rx: tuple[int, int],
               ry: tuple[int, int], gx: np.ndarray | None,
               gy: np.ndarray | None, n_out: int, n_in: int,
-              carrying: bool, cost: CostModel) -> float:
+              carrying: bool, cost: CostModel, travel: int = 0) -> float:
     """Minimum over the given gains; an axis given as ``None`` is
     relaxed (its gain, loaded and empty terms set to 0)."""
     pk, dp = cost.pickup, cost.dropoff
@@ -124,7 +132,7 @@ def _grid_min(tm: float, X: int, Y: int, rx: tuple[int, int],
         fy = Y - gy
         F = F + np.abs(fy)
         e = e + _outside(fy, *ry)
-    s = np.maximum((np.maximum(ax_, ay_) + 1) // 2 - 1, 0)
+    s = np.maximum((np.maximum(ax_, ay_) + 1) // 2 - 1, travel)
     best = None
     cands = [F, np.maximum(F, s - e)]
     if ml > 0:
@@ -133,6 +141,35 @@ def _grid_min(tm: float, X: int, Y: int, rx: tuple[int, int],
         v = np.maximum(tm, hand + ml * L) + me * np.maximum(e, s - L)
         best = v if best is None else np.minimum(best, v)
     return float(np.min(best))
+
+
+def _travel_1d(r: int, lo: int, hi: int, e_lo: int, e_hi: int) -> int:
+    """Fewest unit steps on Z from r that reach ``≤ lo`` and ``≥ hi``
+    (either order) and end in ``[e_lo, e_hi]``."""
+    def to_end(x: int) -> int:
+        return max(e_lo - x, 0) + max(x - e_hi, 0)
+
+    x1 = min(r, lo)
+    a = (r - x1) + max(hi - x1, 0) + to_end(max(x1, hi))
+    x2 = max(r, hi)
+    b = (x2 - r) + max(x2 - lo, 0) + to_end(min(x2, lo))
+    return min(a, b)
+
+
+def travel_moves(robot: tuple[int, int], cells: list, target) -> int:
+    """A lower bound on the moves of any completion: the robot must stand
+    next to every misplaced cell (``cells`` = Out ∪ In), so per axis it
+    must reach ``min + 1`` and ``max − 1`` of their coordinates, and it
+    ends on a tile of T; each move changes one coordinate by one."""
+    if not cells:
+        return 0
+    total = 0
+    for ax in (0, 1):
+        cs = [c[ax] for c in cells]
+        ts = [c[ax] for c in target]
+        total += _travel_1d(robot[ax], min(cs) + 1, max(cs) - 1,
+                            min(ts), max(ts))
+    return total
 
 
 def moment_bound(instance: Instance, state: State | None = None,
@@ -156,5 +193,6 @@ def moment_bound(instance: Instance, state: State | None = None,
         xy.append(sum(c[ax] for c in instance.target) - have)
         coords = [c[ax] for c in instance.target]
         rng.append((min(coords) - r[ax], max(coords) - r[ax]))
+    travel = travel_moves(r, out + inn, instance.target)
     return moment_value(tm, xy[0], xy[1], rng[0], rng[1], len(out),
-                        len(inn), state.carrying, cost)
+                        len(inn), state.carrying, cost, travel)

@@ -120,7 +120,7 @@ from instances.instance import Instance
 from instances.result import Result, Status
 from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
 from instances.verify import verify
-from lower_bounds.moment import moment_value
+from lower_bounds.moment import moment_value, travel_moves
 
 try:  # C assignment solver for the matching; pure-Python fallback below.
     from scipy.optimize import linear_sum_assignment as _lsa
@@ -408,10 +408,12 @@ class _Search:
         rx, ry = cells[r]
         n_out = (mask & ~self.T).bit_count()
         n_in = (self.T & ~mask).bit_count()
+        mis = [cells[i] for i in _bits(mask ^ self.T)]
+        travel = travel_moves((rx, ry), mis, self.tcells)
         return moment_value(m, self.tsum[0] - sx, self.tsum[1] - sy,
                             (self.tlo[0] - rx, self.thi[0] - rx),
                             (self.tlo[1] - ry, self.thi[1] - ry),
-                            n_out, n_in, False, self.cost)
+                            n_out, n_in, False, self.cost, travel)
 
     def is_allowed(self, q: int) -> bool:
         """Proven region test for dropping on cell index ``q``."""

@@ -456,3 +456,29 @@ def test_moment_relaxed_axes_below_exact_grid(monkeypatch):
         monkeypatch.setattr(mod, "GRID_MAX", 250_000)
         assert trip_matching_bound(inst, cost=cost) - EPS <= relaxed
         assert relaxed <= exact + EPS
+
+
+def test_travel_1d_matches_brute_force():
+    """_travel_1d: the fewest unit steps from r that visit ≤ lo and ≥ hi
+    and end in [e_lo, e_hi], against a BFS over (position, seen lo, seen
+    hi) on a window."""
+    from lower_bounds.moment import _travel_1d
+    rng = random.Random(24)
+    for _ in range(300):
+        r, lo, hi = (rng.randint(-6, 6) for _ in range(3))
+        e_lo = rng.randint(-6, 6)
+        e_hi = e_lo + rng.randint(0, 4)
+        start = (r, r <= lo, r >= hi)
+        dist = {start: 0}
+        queue = [start]
+        for s in queue:
+            for dx in (-1, 1):
+                x = s[0] + dx
+                if -20 <= x <= 20:
+                    t = (x, s[1] or x <= lo, s[2] or x >= hi)
+                    if t not in dist:
+                        dist[t] = dist[s] + 1
+                        queue.append(t)
+        want = min(d for (x, a, b), d in dist.items()
+                   if a and b and e_lo <= x <= e_hi)
+        assert _travel_1d(r, lo, hi, e_lo, e_hi) == want
