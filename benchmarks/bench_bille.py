@@ -5,7 +5,7 @@ fails, and what the gait-aware planner adds.
 Usage::
 
     python benchmarks/bench_bille.py [--per-family 8] [--max-n 60]
-        [--planner-time 5] [--no-planner]
+        [--planner-time 5] [--no-planner] [--no-tiny]
 
 Instances: the bundled sets ``instances/data/*.jsonl`` (first
 ``--per-family`` with ``n ≤ --max-n``), else random ones from
@@ -69,6 +69,8 @@ def main() -> None:
     ap.add_argument("--max-n", type=int, default=60)
     ap.add_argument("--planner-time", type=float, default=5.0)
     ap.add_argument("--no-planner", action="store_true")
+    ap.add_argument("--no-tiny", action="store_true",
+                    help="skip the exact A* table on tiny instances")
     args = ap.parse_args()
     from solvers.registry import solve
 
@@ -136,38 +138,114 @@ def main() -> None:
     print("('1st bad trip' = index of the first infeasible trip / number "
           "of trips)")
 
-    tiny_exact()
+    peel_table(fams)
+    if not args.no_tiny:
+        tiny_exact()
     if args.no_planner:
         return
-    print(f"\n== gait-aware planner (greedy, {args.planner_time:g} s limit)")
-    print(f"{'family':12} {'rules':11} {'solved':>8} {'conv any':>8} "
-          f"{'plan/best conv':>14} {'plan only':>9} {'cost/LB':>7} "
-          f"{'s':>6} {'cert. infeas.':>13}")
+    print(f"\n== gait-aware planner (bille_plan greedy + restarts, "
+          f"{args.planner_time:g} s limit; cost/LB against "
+          f"solvers.bille_astar.gait_lower_bound)")
+    print(f"{'family':12} {'rules':11} {'solved':>7} {'cert.inf':>8} "
+          f"{'cost/LB':>7} {'conv any':>8} {'both':>4} "
+          f"{'plan/conv':>9} {'plan only':>9} {'hard':>5} {'s':>5} "
+          f"{'att':>4}")
+    stuck: dict[str, Counter] = {}
     for fam, insts in fams.items():
         for rname in ("front_clear", "none"):
             rules = RULES[rname]
             solved = conv_any = only = infeas = 0
-            ratios, gaps, times = [], [], []
+            ratios, gaps, times, hard, att = [], [], [], [], []
             for inst in insts:
                 t = time.perf_counter()
                 p = bille_plan(inst, rules=rules,
                                time_limit=args.planner_time)
                 times.append(time.perf_counter() - t)
+                att.append(p.meta.get("attempts", 0))
                 conv = best_conv.get((inst.name, rname))
                 conv_any += conv is not None
                 infeas += p.status == Status.INFEASIBLE
+                if "stuck" in p.meta:
+                    sc = stuck.setdefault(rname, Counter())
+                    for k, v in p.meta["stuck"]["misplaced"].items():
+                        sc["misplaced " + k] += v
+                    for k, v in p.meta["stuck"]["empty_target"].items():
+                        sc["empty T " + k] += v
                 if p.status != Status.FEASIBLE:
                     continue
                 solved += 1
+                hard.append(p.meta.get("hard_locations", 0))
                 if p.lower_bound:
                     gaps.append(p.cost / p.lower_bound)
                 if conv is None:
                     only += 1
                 else:
                     ratios.append(p.cost / conv)
-            print(f"{fam:12} {rname:11} {solved:3}/{len(insts):<4} "
-                  f"{conv_any:8} {_mean(ratios):14.3f} {only:9} "
-                  f"{_mean(gaps):7.2f} {_mean(times):6.2f} {infeas:13}")
+            m = len(insts)
+            print(f"{fam:12} {rname:11} {solved:3}/{m:<3} "
+                  f"{infeas:4}/{m:<3} {_mean(gaps):7.2f} {conv_any:8} "
+                  f"{len(ratios):4} {_mean(ratios):9.3f} {only:9} "
+                  f"{_mean(hard):5.1f} {_mean(times):5.2f} "
+                  f"{_mean(att):4.1f}")
+    print("(cost/LB and hard on solved ones; plan/conv = planner cost / "
+          "cheapest converted abstract schedule, where both exist)")
+    print("\n== planner failures: blockers at the first stuck state "
+          "(summed over failed instances)")
+    for rname, cnt in stuck.items():
+        print(f"{rname:11} {dict(cnt.most_common())}")
+    print("(misplaced tiles: cut = not removable, no_pose = no tiles at "
+          "q-h, q-2h for any h, front_clear = every facing pose has a tile "
+          "at q+h, ok = liftable by some pose; empty target cells alike "
+          "for dropoffs)")
+
+
+def _pickable(cells: set, c, rules: BilleRules) -> bool:
+    from instances.bille import handling_check, poses_facing
+    return any(handling_check(cells, p, rules, pickup=True,
+                              check_connected=False)[0] is None
+               for p in poses_facing(cells - {c}, c))
+
+
+def peel(cells, anchor, rules: BilleRules) -> int:
+    """Tiles left after greedily peeling ``cells`` with front-on pickups
+    only (removable, gait-pickable tile farthest from ``anchor`` first;
+    the anchor stays; reachability ignored). Run on T it is the reverse
+    of building T without any scaffold tile."""
+    from instances.config import removable_tiles
+    from instances.geometry import manhattan
+    cur = set(cells)
+    while len(cur) > 3:
+        cand = [c for c in removable_tiles(cur) - {anchor}
+                if _pickable(cur, c, rules)]
+        if not cand:
+            break
+        cur.discard(max(cand, key=lambda c: (manhattan(c, anchor), c)))
+    return len(cur)
+
+
+def peel_table(fams) -> None:
+    """How much of S (and, reversed, of T) front-on handling can take
+    apart (build) with no helper tiles, per rule set."""
+    from instances.geometry import manhattan
+    print("\n== scaffold-free peeling (mean share of S / T left over when "
+          "peeling front-on, anchor = the cell nearest the other shape)")
+    for fam, insts in fams.items():
+        cells = []
+        for rname in ("front_clear", "none"):
+            rules = RULES[rname]
+            ls, lt, full = [], [], 0
+            for i in insts:
+                sa = min(i.start, key=lambda s: min(
+                    manhattan(s, t) for t in i.target))
+                ta = min(i.target, key=lambda t: min(
+                    manhattan(s, t) for s in i.start))
+                a, b = peel(i.start, sa, rules), peel(i.target, ta, rules)
+                ls.append(a / i.n)
+                lt.append(b / i.n)
+                full += a <= 3 and b <= 3
+            cells.append(f"{rname}: S {_mean(ls):.2f} T {_mean(lt):.2f} "
+                         f"both done {full}/{len(insts)}")
+        print(f"{fam:12} " + "   ".join(cells))
 
 
 def tiny_instances(count: int, seed: int = 0) -> list:

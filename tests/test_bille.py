@@ -598,7 +598,7 @@ def test_planner_outputs_verify():
         assert v.ok and v.gait_makespan == r.cost
         assert r.lower_bound <= r.cost
         assert v.counters["pairs"] == len(r.trips)
-    assert solved >= 3
+    assert solved >= 12  # 17 of 26 at the time of writing
     r = bille_plan(LINE6)
     assert r.cost == bille_astar(LINE6).cost  # 8: optimal on the line
 
@@ -652,3 +652,126 @@ def test_certificate_is_sound():
     for i in FEASIBLE:
         assert infeasibility_certificate(i) is None
     assert fired >= 5
+
+
+# ------------------------------------------------------------ planner (2)
+#: Gait-feasible n = 7 cases (the exact A* below proves it and gives the
+#: optimum) that the session-1 planner (phases 1-4 with nearest pairs and a
+#: one-wide bridge) left ``gait_stuck``; found on random_instance shapes.
+NEW_SOLVED = [
+    Instance(frozenset({(-1, -2), (-1, -1), (0, -2), (0, -1), (0, 0),
+                        (1, -1), (1, 0)}),
+             frozenset({(-2, -7), (-2, -6), (-2, -5), (-2, -4), (-1, -5),
+                        (-1, -4), (0, -5)}), (-1, -1)),
+    Instance(frozenset({(-1, 0), (-1, 1), (-1, 2), (0, 0), (0, 1), (0, 2),
+                        (1, 2)}),
+             frozenset({(-2, -2), (-2, -1), (-1, -2), (-1, -1), (0, -3),
+                        (0, -2), (1, -2)}), (-1, 0)),
+]
+
+
+def test_planner_solves_cases_the_old_one_could_not():
+    for i in NEW_SOLVED:
+        assert infeasibility_certificate(i) is None
+        opt = bille_astar(i, max_states=60_000)
+        assert opt.status == Status.OPTIMAL  # gait-feasible
+        r = bille_plan(i, time_limit=10, restarts=0)  # deterministic run
+        assert r.status == Status.FEASIBLE, r.meta
+        v = verify_gait(i, r.start.back, r.start.front, r.primitives)
+        assert v.ok and v.gait_makespan == r.cost
+        assert r.lower_bound <= opt.cost <= r.cost
+        assert r.meta["phases"]["ribbon"] >= 1  # the two-wide bridge
+
+
+def test_planner_success_rate_on_small_random():
+    rng = random.Random(11)
+    solved = tried = 0
+    for _ in range(14):
+        i = random_instance(rng.choice((6, 8, 10)), rng)
+        r = bille_plan(i, time_limit=2)
+        if r.status == Status.INFEASIBLE:
+            assert infeasibility_certificate(i) is not None
+            continue
+        tried += 1
+        if r.status == Status.FEASIBLE:
+            solved += 1
+            v = verify_gait(i, r.start.back, r.start.front, r.primitives)
+            assert v.ok and v.gait_makespan == r.cost
+            assert v.counters["pairs"] == len(r.trips)
+        else:
+            assert r.primitives is None and r.meta["reason"]
+    # 8 of 11 at the time of writing (session 1's planner: 20 of 59 on a
+    # larger sample of this kind, this one 34)
+    assert solved >= tried // 2 and solved >= 6
+
+
+def test_planner_deterministic_per_seed_and_restarts_help():
+    rng = random.Random(3)
+    cases = [random_instance(rng.choice((8, 10, 12)), rng)
+             for _ in range(8)]
+    single = multi = 0
+    for i in cases:
+        a = bille_plan(i, time_limit=5, seed=4)
+        b = bille_plan(i, time_limit=5, seed=4)
+        assert (a.status, a.cost, a.primitives) == (b.status, b.cost,
+                                                    b.primitives)
+        assert a.meta.get("attempts") == b.meta.get("attempts")
+        one = bille_plan(i, time_limit=5, restarts=0)
+        single += one.status == Status.FEASIBLE
+        multi += a.status == Status.FEASIBLE
+        if one.status == Status.FEASIBLE:  # attempt 0 is the same run
+            assert a.cost == one.cost
+    assert multi >= single
+
+
+def test_planner_time_limit_and_stuck_report():
+    from pathlib import Path
+
+    from instances.io import read_instances
+    path = Path(__file__).resolve().parents[1] / "instances" / "data"
+    big = next(i for i in read_instances(str(path / "boxy.jsonl"))
+               if 50 <= i.n <= 60)
+    r = bille_plan(big, time_limit=0.5)
+    assert r.runtime_s < 0.5 + 1.5  # one greedy step / escape at most
+    assert r.status in (Status.FEASIBLE, Status.FAILED)
+    if r.status == Status.FAILED:
+        assert r.primitives is None
+        assert r.meta["reason"] == "time_limit" or "stuck" in r.meta
+    # a stuck failure says what blocks: the L-corner leaf has no pose
+    s = {(0, 0), (1, 0), (2, 0), (2, 1)}
+    i = _pair(s, {(-1, 0), (0, 0), (1, 0), (2, 0)})
+    r = bille_plan(i, time_limit=5)
+    assert r.status == Status.FAILED
+    assert r.meta["attempts"] >= 2
+    mis = r.meta["stuck"]["misplaced"]
+    assert sum(mis.values()) == 1 and "ok" not in mis
+
+
+def test_blockers_and_dead_leaves():
+    from heuristics.bille_plan import _dead_leaves, blockers
+    line = {(x, 0) for x in range(4)}
+    ell = line | {(3, 1)}
+    target = frozenset(line | {(4, 0)})
+    b = blockers(ell, target, BilleRules())
+    assert b["misplaced"] == {"no_pose": 1}  # (3, 1): L-corner leaf
+    assert b["empty_target"] == {"ok": 1}  # (4, 0): run behind it
+    assert _dead_leaves(ell, target, ((3, 1),)) == 1
+    straight = line | {(3, 1), (3, 2)}
+    assert _dead_leaves(straight, frozenset(line), ((3, 2),)) == 0
+    # front_clear: the tile right of (4, 0) blocks the approach along x
+    t2 = frozenset(line | {(4, 0), (5, 0)})
+    b = blockers(line | {(5, 0), (5, 1), (4, 1)}, t2, BilleRules())
+    assert b["empty_target"].get("front_clear", 0) == 1
+
+
+def test_pose_costs_equal_pose_distances():
+    from heuristics.bille_plan import pose_costs
+    from instances.bille import pose_distances
+    rng = random.Random(2)
+    for _ in range(20):
+        i = random_instance(rng.choice((5, 9, 15)), rng)
+        p0 = default_pose(i)
+        for rules in (BilleRules(), BilleRules(weights={"forward": 0.5,
+                                                         "turn_cw": 3})):
+            d, _par = pose_distances(i.start, {p0: 0.0}, rules)
+            assert pose_costs(i.start, {p0: 0.0}, rules) == d
