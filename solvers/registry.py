@@ -30,7 +30,7 @@ class AlgorithmSpec:
 
     name: str
     target: str
-    kind: str  # "approximation", "heuristic", "exact", "baseline"
+    kind: str  # "approximation", "heuristic", "exact", "anytime", "baseline"
     guarantee: str
     obstacles: bool = False
 
@@ -58,6 +58,10 @@ for _spec in (
                   "anytime; finishes with GLC", obstacles=True),
     AlgorithmSpec("astar", "solvers.astar:astar", "exact",
                   "optimal when status is optimal", obstacles=True),
+    AlgorithmSpec("lns", "solvers.lns:lns", "anytime",
+                  "weighted A*, then exact A* windows; never worse than "
+                  "its incumbent; optimal only when cost = proven bound",
+                  obstacles=True),
     AlgorithmSpec("cpsat", "solvers.cpsat:cpsat", "exact",
                   "optimal when status is optimal"),
     AlgorithmSpec("ilp", "solvers.ilp:ilp", "exact",
