@@ -15,8 +15,9 @@ Sections (``--sections``):
   certified gap ``UB/LB`` of the unsolved ones.
 * ``speedup``: the same instances solved by ``solvers.bfs.bfs_optimum``
   and by A*; per-instance times and the geometric-mean speed-up.
-* ``anytime``: weighted A* (``--weight``) for ``--anytime-ns``; the best
-  cost, the proven lower bound and the certified ratio ``best/LB``.
+* ``anytime``: weighted A* (``--weight``) for ``--anytime-ns``, or
+  ``--anytime-algorithm lns`` (weighted A* then exact A* windows); the
+  best cost, the proven lower bound and the certified ratio ``best/LB``.
 
 ``--clock process`` (default) makes the time limit count CPU time of this
 process, so that a loaded shared machine does not distort the frontier.
@@ -119,7 +120,9 @@ def speedup(args: argparse.Namespace) -> None:
 
 
 def anytime(args: argparse.Namespace) -> None:
-    print(f"\n## Anytime weighted A* (w = {args.weight:g}, decay "
+    what = ("LNS (weighted A*, then exact A* windows)"
+            if args.anytime_algorithm == "lns" else "weighted A*")
+    print(f"\n## Anytime {what} (w = {args.weight:g}, decay "
           f"{args.decay:g}), {args.anytime_count} instances per n, "
           f"{args.anytime_limit:g} s {args.clock} time each")
     print("| n | family | GLC | best | LB | best/LB | final w |")
@@ -128,9 +131,13 @@ def anytime(args: argparse.Namespace) -> None:
         ratios = []
         for i, inst in enumerate(instances(n, args.anytime_count,
                                            args.seed + 13)):
-            res = solve(inst, "astar", time_limit=args.anytime_limit,
-                        weight=args.weight, decay=args.decay,
-                        clock=args.clock, max_states=args.max_states)
+            if args.anytime_algorithm == "lns":
+                res = solve(inst, "lns", time_limit=args.anytime_limit,
+                            weight=args.weight, clock=args.clock)
+            else:
+                res = solve(inst, "astar", time_limit=args.anytime_limit,
+                            weight=args.weight, decay=args.decay,
+                            clock=args.clock, max_states=args.max_states)
             ratio = (res.cost / res.lower_bound
                      if res.cost and res.lower_bound else None)
             if ratio is not None:
@@ -163,6 +170,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--anytime-count", type=int, default=10)
     ap.add_argument("--anytime-limit", type=float, default=60.0)
     ap.add_argument("--weight", type=float, default=2.0)
+    ap.add_argument("--anytime-algorithm", choices=["astar", "lns"],
+                    default="astar")
     ap.add_argument("--decay", type=float, default=0.5)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--verbose", action="store_true")
