@@ -66,7 +66,8 @@ def frontier(args: argparse.Namespace) -> None:
             t = time.process_time()
             w = time.perf_counter()
             res = solve(inst, "astar", time_limit=args.time_limit,
-                        clock=args.clock, max_states=args.max_states)
+                        clock=args.clock, max_states=args.max_states,
+                        moment=args.moment)
             cpu = time.process_time() - t
             wall = time.perf_counter() - w
             rows.append((KINDS[i % 3], res, cpu, wall))
@@ -105,7 +106,7 @@ def speedup(args: argparse.Namespace) -> None:
             tb = time.process_time() - t
             t = time.process_time()
             res = solve(inst, "astar", time_limit=args.time_limit,
-                        clock=args.clock)
+                        clock=args.clock, moment=args.moment)
             ta = time.process_time() - t
             same = opt is not None and res.cost == opt
             ratio = tb / max(ta, 1e-4)
@@ -170,6 +171,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--anytime-count", type=int, default=10)
     ap.add_argument("--anytime-limit", type=float, default=60.0)
     ap.add_argument("--weight", type=float, default=2.0)
+    ap.add_argument("--moment", action=argparse.BooleanOptionalAction,
+                    default=None, help="the A* moment term (default: "
+                    "the solver's default)")
     ap.add_argument("--anytime-algorithm", choices=["astar", "lns"],
                     default="astar")
     ap.add_argument("--decay", type=float, default=0.5)

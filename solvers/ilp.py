@@ -15,6 +15,10 @@ or the cost meets the lower bound. Meant for cross-checks up to n ≈ 5.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import os
+import sys
 import time
 from typing import Any
 
@@ -242,6 +246,26 @@ class IlpModel:
         return out
 
 
+@contextlib.contextmanager
+def _stdout_aside(keep: bool):
+    """Send what HiGHS writes to file descriptor 1 (its banner is printed
+    even with ``msg=False``) to stderr (``keep``) or /dev/null, so that the
+    command line's stdout stays clean JSON."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    target = os.dup(2) if keep else os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(target, 1)
+        yield
+    finally:
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None).fflush(None)  # C-level buffers go aside too
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(target)
+
+
 def _solver_class():
     """``pulp.HiGHS`` with a start solution set before the run."""
     import pulp
@@ -293,7 +317,8 @@ def _backend(threads: int | None, msg: bool,
         solver = _solver_class()(**kwargs, **highs_options)
         solver.start = im.start_values(hint) if hint is not None else None
         t1 = time.perf_counter()
-        im.prob.solve(solver)
+        with _stdout_aside(msg):
+            im.prob.solve(solver)
         h = im.prob.solverModel
         status = h.getModelStatus()
         info_h = h.getInfo()

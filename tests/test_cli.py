@@ -239,3 +239,24 @@ def test_demo_runs_and_verifies(capsys):
         assert rows[name][1] == "feasible" and rows[name][2] == "yes"
     lb = float(out.split("best proven lower bound (unit cost):")[1].split()[0])
     assert all(float(r[3]) >= lb for r in rows.values() if r[2] == "yes")
+
+
+@pytest.mark.parametrize("alg", ["ch2c", "glc", "mwpm", "rrt", "astar",
+                                 "lns", "cpsat", "ilp"])
+def test_solve_stdout_is_clean_json(tmp_path, capfd, alg):
+    """Without -o the schedule JSON is the whole of stdout, at the file
+    descriptor level (HiGHS prints a banner from C even with msg off)."""
+    inst = tmp_path / "i.json"
+    inst.write_text(json.dumps({"name": "sq", "start": [[0, 0], [1, 0]],
+                                "target": [[0, 1], [1, 1]],
+                                "robot": [0, 0]}))
+    capfd.readouterr()
+    code = main(["solve", str(inst), "--algorithm", alg, "--time-limit",
+                 "5"])
+    out, _err = capfd.readouterr()
+    d = json.loads(out)
+    assert d["algorithm"] == alg
+    if alg == "mwpm":  # incomplete: it may fail, and says so
+        assert (code, d["status"]) in ((0, "feasible"), (3, "failed"))
+    else:
+        assert code == 0 and d["status"] in ("optimal", "feasible")
