@@ -61,6 +61,7 @@ from collections import deque
 from collections.abc import Callable, Collection
 from dataclasses import dataclass
 
+from heuristics.builder import bfs_from
 from instances.bille import (
     DROPOFF,
     LOCOMOTION,
@@ -547,7 +548,7 @@ def _phases(ctx: _Context, tiles: set[Cell], rem: set[Cell], opts: _Opts):
     if not overlap:
         dist = {c: ctx.dist(c) for c in tiles}
         gap = min(dist.values())
-        sd = _inner_dist(tiles, [c for c in tiles if dist[c] == gap])
+        sd = bfs_from([c for c in tiles if dist[c] == gap], tiles)
         fringe = {p for c in tiles for p in neighbours(c)
                   if p not in tiles and p not in ctx.obstacles}
         fd = {p: ctx.dist(p) for p in fringe}
@@ -568,27 +569,13 @@ def _phases(ctx: _Context, tiles: set[Cell], rem: set[Cell], opts: _Opts):
                              opts), None
         return
     kset = components(overlap)[0]
-    sd = _inner_dist(tiles, overlap)
+    sd = bfs_from(overlap, tiles)
     empty_t = target - tiles
     grow = {g for g in empty_t if any(nb in kset for nb in neighbours(g))}
     yield "growth", _far(_pairs(tiles, rem - kset, grow, 0, opts.rng), sd,
                          opts), None
     yield "place", _far(_pairs(tiles, rem - target, set(empty_t), 0,
                                opts.rng), sd, opts), None
-
-
-def _inner_dist(tiles: set[Cell], seeds: Collection[Cell]
-                ) -> dict[Cell, int]:
-    """BFS distance inside ``tiles`` from ``seeds``."""
-    sd = dict.fromkeys(seeds, 0)
-    queue = deque(seeds)
-    while queue:
-        c = queue.popleft()
-        for nb in neighbours(c):
-            if nb in tiles and nb not in sd:
-                sd[nb] = sd[c] + 1
-                queue.append(nb)
-    return sd
 
 
 def _far(cands: list, sd: dict[Cell, int], opts: _Opts) -> list:

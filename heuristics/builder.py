@@ -20,11 +20,12 @@ class PlanError(RuntimeError):
     """A planner tried an illegal step or found no walk."""
 
 
-def bfs_distances(src: Cell, passable: Collection[Cell],
-                  limit: int | None = None) -> dict[Cell, int]:
-    """Walking distances from ``src`` over ``passable`` cells (BFS)."""
-    dist = {src: 0}
-    queue = deque([src])
+def bfs_from(sources: Iterable[Cell], passable: Collection[Cell],
+             limit: int | None = None) -> dict[Cell, int]:
+    """Walking distances from the nearest of ``sources`` over ``passable``
+    cells (multi-source BFS; sources count as passable)."""
+    dist = dict.fromkeys(sources, 0)
+    queue = deque(dist)
     while queue:
         c = queue.popleft()
         d = dist[c] + 1
@@ -35,6 +36,12 @@ def bfs_distances(src: Cell, passable: Collection[Cell],
                 dist[nb] = d
                 queue.append(nb)
     return dist
+
+
+def bfs_distances(src: Cell, passable: Collection[Cell],
+                  limit: int | None = None) -> dict[Cell, int]:
+    """Walking distances from ``src`` over ``passable`` cells (BFS)."""
+    return bfs_from((src,), passable, limit)
 
 
 def shortest_path(src: Cell, goals: Collection[Cell],

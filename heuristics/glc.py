@@ -54,7 +54,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from heuristics.builder import Builder, PlanError
+from heuristics.builder import Builder, PlanError, bfs_distances
 from heuristics.local import (
     CellArray,
     RemovableOracle,
@@ -170,7 +170,7 @@ class GLCPlanner:
         best = comps[0]
         ties = [k for k in comps if len(k) == len(best)]
         if len(ties) > 1:
-            dist = _walk_distances(b.robot, b.tiles)
+            dist = bfs_distances(b.robot, b.tiles)
             best = min(ties, key=lambda k: (
                 min(dist.get(c, 1 << 60) for c in k),
                 min(yx(c) for c in k)))
@@ -310,18 +310,6 @@ class GLCPlanner:
             return t in cache[0]
 
         return test
-
-
-def _walk_distances(src: Cell, tiles: set[Cell]) -> dict[Cell, int]:
-    dist = {src: 0}
-    queue = deque([src])
-    while queue:
-        c = queue.popleft()
-        for nb in neighbours(c):
-            if nb in tiles and nb not in dist:
-                dist[nb] = dist[c] + 1
-                queue.append(nb)
-    return dist
 
 
 def glc(instance: Instance, *, cost: CostModel,

@@ -77,7 +77,10 @@ def _still_connected(tiles: set[int], p: int) -> bool:
 
 def _search(tiles: set[int], p: int, reps: tuple[int, ...]) -> bool:
     """Lock-step searches from one neighbour of ``p`` per locally
-    separated arc (``reps``: ring indices); True when all meet."""
+    separated arc (``reps``: ring indices); True when all meet. The
+    packed-integer twin of :func:`instances.config.lockstep_split` (which
+    the planners use on tuple cells): kept separate because it is the
+    verifier's hot path (integer cells avoid tuple building, ≈ 2×)."""
     k = len(reps)
     if k == 2:
         return _search2(tiles, p + _RING[reps[0]], p + _RING[reps[1]])
