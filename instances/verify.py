@@ -80,7 +80,7 @@ def _search(tiles: set[int], p: int, reps: tuple[int, ...]) -> bool:
     separated arc (``reps``: ring indices); True when all meet. The
     packed-integer twin of :func:`instances.config.lockstep_split` (which
     the planners use on tuple cells): kept separate because it is the
-    verifier's hot path (integer cells avoid tuple building, ≈ 2×)."""
+    verifier's hot path (integer cells avoid building tuples)."""
     k = len(reps)
     if k == 2:
         return _search2(tiles, p + _RING[reps[0]], p + _RING[reps[1]])
