@@ -266,12 +266,33 @@ def _stdout_aside(keep: bool):
         os.close(target)
 
 
+def _run_watched(h, deadline: float | None) -> None:
+    """``h.run()``, but cancelled (``cancelSolve`` through HiGHS' interrupt
+    callbacks) once ``deadline`` passes: HiGHS' own ``time_limit`` is not
+    always honoured in the MIP solver (measured here: a 58 s limit ran
+    197 s; upstream ERGO-Code/HiGHS#885, #2226)."""
+    if deadline is None:
+        h.run()
+        return
+    h.HandleUserInterrupt = True
+    h.startSolve()
+    cancelled = False
+    while True:
+        done, _status = h.wait(0.05)
+        if done:
+            return
+        if not cancelled and time.perf_counter() > deadline:
+            h.cancelSolve()
+            cancelled = True
+
+
 def _solver_class():
     """``pulp.HiGHS`` with a start solution set before the run."""
     import pulp
 
     class HiGHSStart(pulp.HiGHS):
         start: dict[str, float] | None = None
+        deadline: float | None = None  # perf_counter watchdog
 
         def callSolver(self, lp):
             if self.start:
@@ -285,7 +306,7 @@ def _solver_class():
                 lp.solverModel.setSolution(
                     len(idx), np.array(idx, dtype=np.int32),
                     np.array(vals, dtype=np.float64))
-            lp.solverModel.run()
+            _run_watched(lp.solverModel, self.deadline)
 
     return HiGHSStart
 
@@ -316,6 +337,8 @@ def _backend(threads: int | None, msg: bool,
             kwargs["threads"] = threads
         solver = _solver_class()(**kwargs, **highs_options)
         solver.start = im.start_values(hint) if hint is not None else None
+        if time_left is not None:
+            solver.deadline = t0 + time_left + 0.5
         t1 = time.perf_counter()
         with _stdout_aside(msg):
             im.prob.solve(solver)

@@ -220,3 +220,23 @@ def test_time_limit_honoured_on_large_instance(name):
     assert time.perf_counter() - t0 < 30
     assert res.status == Status.TIMEOUT
     assert res.schedule is not None and res.lower_bound <= res.cost
+
+
+def test_ilp_stops_when_highs_overruns_its_time_limit():
+    """On this n = 4 instance HiGHS ran 197 s past a 58 s time_limit; the
+    watchdog cancels it, and the run returns its verified incumbent."""
+    import random
+    import time
+
+    rng = random.Random(7004)
+    insts = []
+    while len(insts) < 3:
+        inst = random_instance(4, rng)
+        if inst.start != inst.target:
+            insts.append(inst)
+    inst = insts[2]
+    t0 = time.perf_counter()
+    res = solve(inst, "ilp", time_limit=4)
+    assert time.perf_counter() - t0 < 25
+    assert res.status in (Status.TIMEOUT, Status.OPTIMAL)
+    assert res.schedule is not None and res.lower_bound <= res.cost
