@@ -24,6 +24,8 @@ closed form (checked against the enumeration over q in the tests).
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
@@ -140,7 +142,19 @@ def trip_matching_bound(instance: Instance, state: State | None = None,
     (observed, not proved).
     """
     state, cost = resolve(instance, state, cost)
-    return _assignment(trip_cost_matrix(instance, state, cost))
+    key = (instance.target, state, cost)
+    v = _TM_CACHE.get(key)
+    if v is None:
+        v = _assignment(trip_cost_matrix(instance, state, cost))
+        _TM_CACHE[key] = v
+        if len(_TM_CACHE) > 8:
+            _TM_CACHE.popitem(last=False)
+    return v
+
+
+#: The last few trip matchings (``moment_bound`` and ``best_lower_bound``
+#: ask for the same one); keyed on (target, state, cost), all immutable.
+_TM_CACHE: OrderedDict = OrderedDict()
 
 
 def potential_bound(instance: Instance, state: State | None = None,
