@@ -50,6 +50,11 @@ def instances(n: int, count: int, seed: int) -> list[Instance]:
     return [random_instance(n, rng, KINDS[i % 3]) for i in range(count)]
 
 
+def _moment(args: argparse.Namespace) -> dict:
+    """``--moment``/``--no-moment`` when given, else the solver default."""
+    return {} if args.moment is None else {"moment": args.moment}
+
+
 def _fmt(x: float | None, nd: int = 1) -> str:
     return "-" if x is None else f"{x:.{nd}f}"
 
@@ -67,7 +72,7 @@ def frontier(args: argparse.Namespace) -> None:
             w = time.perf_counter()
             res = solve(inst, "astar", time_limit=args.time_limit,
                         clock=args.clock, max_states=args.max_states,
-                        moment=args.moment)
+                        **_moment(args))
             cpu = time.process_time() - t
             wall = time.perf_counter() - w
             rows.append((KINDS[i % 3], res, cpu, wall))
@@ -106,7 +111,7 @@ def speedup(args: argparse.Namespace) -> None:
             tb = time.process_time() - t
             t = time.process_time()
             res = solve(inst, "astar", time_limit=args.time_limit,
-                        clock=args.clock, moment=args.moment)
+                        clock=args.clock, **_moment(args))
             ta = time.process_time() - t
             same = opt is not None and res.cost == opt
             ratio = tb / max(ta, 1e-4)

@@ -397,8 +397,8 @@ class _Search:
 
     def moment(self, mask: int, r: int, m: float) -> float:
         """:func:`lower_bounds.moment.moment_value` for ``(C, r)`` with
-        the trip matching ``m`` (admissible; pathmax keeps keys
-        monotone)."""
+        the trip matching ``m`` (admissible; it only ever raises a
+        key)."""
         cells = self.grid.cells
         sx = sy = 0
         for i in _bits(mask):
@@ -799,7 +799,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
           decay: float = 0.5, use_glc: bool = True, region: bool = True,
           clock: str = "wall", root_bounds: bool = True,
           warm: float = 0.1, warm_weight: float = 2.0,
-          moment: bool | None = None, **params: Any) -> Result:
+          moment: bool = True, **params: Any) -> Result:
     """Exact (``weight = 1``) or bounded-suboptimal A* scheduler.
 
     Parameters
@@ -837,10 +837,9 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     root_bounds : bool
         Also take ``lower_bounds.best_lower_bound`` (when importable) as a
         bound at the root; it can only raise the reported lower bound.
-    moment : bool, optional
+    moment : bool
         Also use :func:`lower_bounds.moment.moment_bound` in the heuristic
         (admissible; the search re-opens states, so optimality holds).
-        Default (None): on.
     clock : str
         ``"wall"`` (default) or ``"process"``: which clock ``time_limit``
         counts (process time makes benchmarks fair on a shared CPU).
@@ -854,8 +853,6 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         without an upper bound; ``failed`` when ``upper`` was too small.
     """
     cost = cost or CostModel.unit()
-    if moment is None:
-        moment = True
     t0, p0 = time.perf_counter(), time.process_time()
     prm = dict(params, weight=weight, max_states=max_states, region=region,
                clock=clock, warm=warm, moment=moment)
