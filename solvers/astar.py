@@ -56,11 +56,12 @@ a matching.
 Proven region
 -------------
 With an upper bound ``UB`` (a known schedule, from ``initial``, ``upper``
-or GLC) and ``LB0 = M(S)``: a tile whose chain passes a cell ``v`` pays at
-least ``L(s, v) + L(v, t)``, so any plan with cost ``≤ UB`` only puts
-tiles on cells with ``excess(v) = min_{s∈S, t∈T} L(s,v) + L(v,t) − L(s,t)
-≤ UB − LB0``. Drops are restricted to these cells (the robot stands on
-tiles, so it stays there too). No other region restriction is ever made.
+or the GLC/CH2C seed) and ``LB0 = M(S)``: a tile whose chain passes a
+cell ``v`` pays at least ``L(s, v) + L(v, t)``, so any plan with cost
+``≤ UB`` only puts tiles on cells with ``excess(v) = min_{s∈S, t∈T}
+L(s,v) + L(v,t) − L(s,t) ≤ UB − LB0``. Drops are restricted to these
+cells (the robot stands on tiles, so it stays there too). No other region
+restriction is ever made.
 
 Pruning and guarantees
 ----------------------
@@ -113,6 +114,8 @@ import math
 import time
 from collections import deque
 from typing import Any
+
+import numpy as np
 
 from instances.cost import CostModel
 from instances.geometry import Cell
@@ -335,6 +338,10 @@ class _Search:
         self.scache: dict[int, list] = {}
         self.scache_size = 4000
         self.allowed: dict[int, bool] = {}
+        self._sxy: np.ndarray | None = None
+        self._txy: np.ndarray | None = None
+        self._lst: np.ndarray | None = None
+        self._lnp: np.ndarray | None = None
         self.UB = math.inf        # cost of the incumbent (or `upper`)
         self.UB_has_sched = False
         self.inc_key: int | None = None
@@ -356,15 +363,22 @@ class _Search:
         cells = self.grid.cells
         outs = [cells[i] for i in _bits(mask & ~self.T)]
         ins = [cells[i] for i in _bits(self.T & ~mask)]
-        Lt = self.Lt
-        try:
-            rows = [[Lt[abs(ox - ix) + abs(oy - iy)] for ix, iy in ins]
-                    for ox, oy in outs]
-        except IndexError:
-            L = self.L
-            rows = [[L(abs(ox - ix) + abs(oy - iy)) for ix, iy in ins]
-                    for ox, oy in outs]
-        v = _assignment(rows)
+        if len(outs) > 12 and _lsa is not None:  # large: numpy matrix
+            o = np.asarray(outs, dtype=np.int64)
+            t = np.asarray(ins, dtype=np.int64)
+            a = self._ltab(np.abs(o[:, None, :] - t[None, :, :]).sum(axis=2))
+            i, j = _lsa(a)
+            v = float(a[i, j].sum())
+        else:
+            Lt = self.Lt
+            try:
+                rows = [[Lt[abs(ox - ix) + abs(oy - iy)] for ix, iy in ins]
+                        for ox, oy in outs]
+            except IndexError:
+                L = self.L
+                rows = [[L(abs(ox - ix) + abs(oy - iy)) for ix, iy in ins]
+                        for ox, oy in outs]
+            v = _assignment(rows)
         if len(self.mcache) > 3_000_000:
             self.mcache.clear()
         self.mcache[mask] = v
@@ -416,24 +430,34 @@ class _Search:
                             n_out, n_in, False, self.cost, travel)
 
     def is_allowed(self, q: int) -> bool:
-        """Proven region test for dropping on cell index ``q``."""
+        """Proven region test for dropping on cell index ``q``: the
+        smallest excess ``L(s,v) + L(v,t) − L(s,t)`` over S × T, in numpy
+        (O(|S|·|T|) per new cell, once)."""
         if self.region_slack == math.inf:
             return True
         a = self.allowed.get(q)
         if a is None:
-            vx, vy = self.grid.cells[q]
-            L = self.L
-            best = math.inf
-            for sx, sy in self.scells:
-                lsv = L(abs(sx - vx) + abs(sy - vy))
-                for tx, ty in self.tcells:
-                    e = (lsv + L(abs(vx - tx) + abs(vy - ty))
-                         - L(abs(sx - tx) + abs(sy - ty)))
-                    if e < best:
-                        best = e
+            if self._sxy is None:
+                self._sxy = np.asarray(self.scells, dtype=np.int64)
+                self._txy = np.asarray(self.tcells, dtype=np.int64)
+                dst = np.abs(self._sxy[:, None, :]
+                             - self._txy[None, :, :]).sum(axis=2)
+                self._lst = self._ltab(dst)
+            v = np.asarray(self.grid.cells[q], dtype=np.int64)
+            lsv = self._ltab(np.abs(self._sxy - v).sum(axis=1))
+            lvt = self._ltab(np.abs(self._txy - v).sum(axis=1))
+            best = float((lsv[:, None] + lvt[None, :] - self._lst).min())
             a = best <= self.region_slack + _EPS
             self.allowed[q] = a
         return a
+
+    def _ltab(self, d: np.ndarray) -> np.ndarray:
+        """The trip metric L applied elementwise to distances ``d``."""
+        top = int(d.max()) if d.size else 0
+        if self._lnp is None or top >= len(self._lnp):
+            self._lnp = np.asarray(self.L.upto(max(top, 512)),
+                                   dtype=np.float64)
+        return self._lnp[d]
 
     def set_region(self) -> None:
         if self.use_region and math.isfinite(self.UB):
@@ -646,7 +670,7 @@ class _Search:
         tick = 0
         while heap:
             tick += 1
-            if tick & 127 == 0:
+            if tick & 7 == 0:
                 if (self.deadline is not None
                         and self.clock() > self.deadline):
                     self.stop_reason = "time limit"
@@ -732,28 +756,28 @@ class _Search:
 def _seed_schedule(instance: Instance, cost: CostModel,
                    initial: Schedule | None, use_glc: bool,
                    time_limit: float | None) -> tuple[Schedule | None, str]:
-    """The cheapest valid schedule among ``initial`` and GLC's."""
+    """The cheapest valid schedule among ``initial``, GLC's and CH2C's
+    (CH2C is far cheaper than GLC on large separated inputs)."""
     cands: list[tuple[float, Schedule, str]] = []
     if initial is not None:
         v = verify(instance, initial, cost)
         if v.ok:
             cands.append((v.cost, initial, "initial"))
     if use_glc:
-        try:
-            from heuristics.glc import glc
-        except ImportError:
-            glc = None
-        if glc is not None:
+        import importlib
+
+        tl = None if time_limit is None else max(1.0, 0.05 * time_limit)
+        for name in ("glc", "ch2c"):
             try:
-                tl = None if time_limit is None else max(1.0,
-                                                        0.1 * time_limit)
-                res = glc(instance, cost=cost, time_limit=tl)
-                if res.schedule is not None:
-                    v = verify(instance, res.schedule, cost)
-                    if v.ok:
-                        cands.append((v.cost, res.schedule, "glc"))
+                fn = getattr(importlib.import_module(f"heuristics.{name}"),
+                             name)
+                res = fn(instance, cost=cost, time_limit=tl)
             except Exception:  # a broken heuristic must not stop A*
-                pass
+                continue
+            if res.schedule is not None:
+                v = verify(instance, res.schedule, cost)
+                if v.ok:
+                    cands.append((v.cost, res.schedule, name))
     if not cands:
         return None, ""
     c = min(cands, key=lambda t: t[0])
@@ -809,7 +833,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     cost : CostModel
         Any non-negative weights; the heuristic is admissible for it.
     time_limit : float, optional
-        Seconds of search (the GLC seed takes at most a tenth of it).
+        Seconds of search (the GLC and CH2C seeds take 5 % each, at least 1 s).
     seed : int
         Unused (the search is deterministic); recorded.
     max_states : int
@@ -824,8 +848,8 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     decay : float
         After each improvement with ``weight > 1``: ``w ← 1 + decay·(w−1)``.
     use_glc : bool
-        Seed the incumbent with GLC's schedule when ``heuristics.glc``
-        exists.
+        Seed the incumbent with the cheaper of GLC's and CH2C's schedules
+        (each given 5 % of the time limit, at least 1 s).
     region : bool
         Restrict drops to the proven region when an upper bound is known.
     warm : float
