@@ -441,45 +441,34 @@ class Trajectory:
 
 # ---------------------------------------------------------------- hints
 def simplify(instance: Instance, schedule: Schedule) -> Schedule:
-    """Delete immediate undo pairs and trailing moves (never costlier;
-    the result is verified, else the input is returned)."""
-    ops = list(schedule.operations)
-    changed = True
-    while changed:
-        changed = False
-        out: list[Op] = []
-        for op in ops:
-            if out:
-                prev = out[-1]
-                undo = (
-                    (prev.kind == PICKUP and op.kind == DROPOFF
-                     and prev.cell == op.cell)
+    """Delete immediate undo pairs (a pickup and a dropoff on the same
+    cell, a step there and back), cascading, and trailing moves: never
+    costlier; the result is verified, else the input is returned. One
+    stack pass, O(operations)."""
+    out: list[tuple[Op, Cell]] = []  # (operation, robot cell before it)
+    robot = instance.robot
+    for op in schedule.operations:
+        if out:
+            prev, before = out[-1]
+            if ((prev.kind == PICKUP and op.kind == DROPOFF
+                 and prev.cell == op.cell)
                     or (prev.kind == DROPOFF and op.kind == PICKUP
                         and prev.cell == op.cell)
                     or (prev.kind == MOVE and op.kind == MOVE
-                        and op.cell == (_robot_before(instance, out)))
-                )
-                if undo:
-                    out.pop()
-                    changed = True
-                    continue
-            out.append(op)
-        ops = out
+                        and op.cell == before)):
+                out.pop()
+                robot = before
+                continue
+        out.append((op, robot))
+        if op.kind == MOVE:
+            robot = op.cell
+    ops = [op for op, _ in out]
     while ops and ops[-1].kind == MOVE:
         ops.pop()
     simple = Schedule(schedule.robot, tuple(ops))
     if verify(instance, simple).ok:
         return simple
     return schedule
-
-
-def _robot_before(instance: Instance, ops: list[Op]) -> Cell:
-    """Robot cell before the last operation of ``ops``."""
-    r = instance.robot
-    for op in ops[:-1]:
-        if op.kind == MOVE:
-            r = op.cell
-    return r
 
 
 HEURISTICS = ("glc", "mwpm", "rrt", "ch2c")
