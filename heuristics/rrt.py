@@ -48,7 +48,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from heuristics.builder import Builder, PlanError
-from heuristics.glc import GLCPlanner, Stuck, removable
+from heuristics.glc import GLCPlanner, Stuck, TimeUp, removable
 from heuristics.local import schedule_stats, yx
 from instances.cost import CostModel
 from instances.geometry import Cell, neighbours
@@ -142,7 +142,9 @@ def rrt(instance: Instance, *, cost: CostModel,
     cost : CostModel
         Edge costs and the final choice use this model.
     time_limit : float, optional
-        Stops sampling early; the GLC finish still runs.
+        Sampling stops at half of it; the GLC finish from the start
+        always runs (the guarantee), the near-goal finishes only while
+        time remains.
     seed : int
         Sampler seed; same seed and budget → same schedule.
     iterations : int
@@ -195,8 +197,10 @@ def rrt(instance: Instance, *, cost: CostModel,
         nodes[i].ops = ops
         shift_subtree(i, delta)
 
+    # Sampling may use half of the limit; the rest is for the finishes.
+    sample_end = None if time_limit is None else t0 + 0.5 * time_limit
     for _ in range(iterations):
-        if deadline is not None and time.perf_counter() > deadline:
+        if sample_end is not None and time.perf_counter() > sample_end:
             time_hit = True
             break
         samples += 1
@@ -270,13 +274,25 @@ def rrt(instance: Instance, *, cost: CostModel,
     order = [int(i) for i in np.argsort(dt, kind="stable")]
     starts = [*order[:finish_candidates], 0]
     last_err: Stuck | PlanError | None = None
-    for rank, i in enumerate(dict.fromkeys(starts)):
+    ranked = list(enumerate(dict.fromkeys(starts)))
+    # The root's finish (plain GLC: the completeness guarantee) runs
+    # first and always; the others only while the time limit allows.
+    ranked.sort(key=lambda ri: ri[1] != 0)
+    for rank, i in ranked:
         nd = nodes[i]
         if nd.tiles == target:
             continue
+        if i != 0 and deadline is not None and (
+                time.perf_counter() > deadline):
+            time_hit = True
+            break
         b = Builder(nd.tiles, nd.robot, obstacles)
         try:
-            GLCPlanner(b, target, obstacles).run()
+            GLCPlanner(b, target, obstacles).run(
+                None if i == 0 else deadline)
+        except TimeUp:
+            time_hit = True
+            continue
         except (Stuck, PlanError) as e:
             last_err = e
             continue

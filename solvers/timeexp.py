@@ -472,6 +472,11 @@ def simplify(instance: Instance, schedule: Schedule) -> Schedule:
 
 
 HEURISTICS = ("glc", "mwpm", "rrt", "ch2c")
+#: RRT* seeds only small instances: beyond, it is GLC plus sampling time.
+RRT_SEED_MAX_N = 50
+#: Models with more (cell, step) pairs are not built (n = 69 bundled:
+#: ≈ 1.6 M; n = 1000: ≈ 300 M); the run returns the incumbent.
+MODEL_MAX_CELL_STEPS = 2_000_000
 #: Weighted A* also seeds the exact models up to this many tiles: its
 #: incumbent shrinks the proven region and horizon (n = 6: ≈ 5× fewer
 #: cells, horizon 59 instead of 81).
@@ -496,6 +501,8 @@ def heuristic_schedule(instance: Instance, cost: CostModel,
     for name in (*HEURISTICS, "astar"):
         extra: dict[str, Any] = {}
         pkg = "heuristics"
+        if name == "rrt" and instance.n > RRT_SEED_MAX_N:
+            continue
         if name == "astar":  # weighted A*: near-optimal on small inputs
             if instance.n > ASTAR_SEED_MAX_N:
                 continue
@@ -669,6 +676,7 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
         use_bbox = reg is not None and not reg <= bbox_region(instance,
                                                               margin)
     model_exact = False
+    too_large: str | None = None
     last_bound: float | None = None
     status = "unknown"
     proof_rounds = deepening = 0
@@ -704,6 +712,15 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
                 guess_h = max(1, math.ceil(lb_unit - EPS))
             H = guess_h
         screening, use_bbox = use_bbox and best is not None, False
+        if len(cells) * H > MODEL_MAX_CELL_STEPS:
+            # Far beyond what the time-indexed model can solve: building
+            # it alone would take longer than the time limit.
+            too_large = (f"model too large ({len(cells)} cells × {H} "
+                         f"steps > {MODEL_MAX_CELL_STEPS}); incumbent "
+                         "returned unproven")
+            rounds.append({"cells": len(cells), "horizon": H,
+                           "status": "skipped", "skipped": too_large})
+            break
         model = TimeModel(instance, tuple(cells), H, weights, scale)
         model_exact = best is not None and exact_for(best_cost, cells, H)
         hint = model.trajectory(best) if best is not None else None
@@ -777,6 +794,9 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
     bound = lb
     if last_bound is not None and model_exact:
         bound = max(lb, math.ceil(last_bound * scale - EPS) / scale)
+    if too_large is not None:
+        return result(Status.FEASIBLE if best is not None else Status.FAILED,
+                      best, bound, too_large)
     if status in ("feasible", "unknown"):
         return result(Status.TIMEOUT, best, bound, "time limit reached")
     rem = left()

@@ -208,12 +208,30 @@ def test_simplify_removes_undo_pairs():
 @pytest.mark.parametrize("name", ["cpsat", "ilp"])
 def test_time_limit_honoured_on_large_instance(name):
     """A bundled n = 69 instance: far too large for the time-expanded
-    model, so the run must stop near its limit with the verified
-    incumbent and never claim optimality."""
+    model (672 cells × 3619 steps), so the run must stop near its limit
+    with the verified incumbent, say why, and never claim optimality."""
     import time
 
     from instances.generators import load_bundled
 
+    inst = load_bundled("boxy")[5]
+    t0 = time.perf_counter()
+    res = solve(inst, name, time_limit=3)
+    assert time.perf_counter() - t0 < 30
+    assert res.status == Status.FEASIBLE
+    assert "model too large" in res.meta["reason"]
+    assert res.schedule is not None and res.lower_bound <= res.cost
+
+
+@pytest.mark.parametrize("name", ["cpsat", "ilp"])
+def test_time_limit_honoured_while_building(name, monkeypatch):
+    """With the size gate lifted, the same instance still stops near its
+    limit (deadline checks inside the model construction)."""
+    import time
+
+    from instances.generators import load_bundled
+
+    monkeypatch.setattr(timeexp, "MODEL_MAX_CELL_STEPS", 10**12)
     inst = load_bundled("boxy")[5]
     t0 = time.perf_counter()
     res = solve(inst, name, time_limit=3)
