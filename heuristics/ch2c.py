@@ -71,7 +71,7 @@ from heapq import heappop, heappush
 from typing import Any
 
 from heuristics.builder import Builder, PlanError, bfs_distances
-from instances.config import RING, RING_ARCS, lockstep_split
+from instances.config import lockstep_split, ring_groups
 from instances.cost import CostModel
 from instances.geometry import (
     Cell,
@@ -119,21 +119,9 @@ def _yx(c: Cell) -> tuple[int, int]:
 
 
 # ------------------------------------------------------------ removability
-# The 8 ring cells around p, cyclic: E, NE, N, NW, W, SW, S, SE.
-_RING = RING
-
-
-_ARCS = RING_ARCS
-
-
 def _arcs(tiles: set[Cell], p: Cell) -> int:
     """Number of locally separated neighbour groups of p (3×3 ring)."""
-    x, y = p
-    mask = 0
-    for i, (dx, dy) in enumerate(_RING):
-        if (x + dx, y + dy) in tiles:
-            mask |= 1 << i
-    return len(_ARCS[mask])
+    return len(ring_groups(tiles, p))
 
 
 def removable(tiles: set[Cell], p: Cell, budget: int = 4096) -> bool:
@@ -144,17 +132,11 @@ def removable(tiles: set[Cell], p: Cell, budget: int = 4096) -> bool:
     (True) or one is exhausted (False). If the searches exceed ``budget``
     expansions the answer is a conservative False.
     """
-    x, y = p
-    mask = 0
-    for i, (dx, dy) in enumerate(_RING):
-        if (x + dx, y + dy) in tiles:
-            mask |= 1 << i
-    reps = _ARCS[mask]
-    if len(reps) == 1:
+    starts = ring_groups(tiles, p)
+    if len(starts) == 1:
         return True
-    if not reps:
+    if not starts:
         return False
-    starts = [(x + _RING[i][0], y + _RING[i][1]) for i in reps]
     return bool(lockstep_split(tiles, p, starts, budget)[0])
 
 

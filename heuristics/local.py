@@ -29,7 +29,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from heuristics.builder import PlanError
-from instances.config import RING, RING_ARCS, lockstep_split
+from instances.config import lockstep_split, ring_groups
 from instances.geometry import Cell, manhattan, neighbours
 from instances.schedule import DROPOFF, PICKUP, Op
 
@@ -431,11 +431,6 @@ def transfer(b: Builder, u: Cell, v: Cell,
 
 
 # ---------------------------------------------------------------- oracle
-_RING_TABLE = RING_ARCS
-# The 8 ring cells around p, cyclic: E, NE, N, NW, W, SW, S, SE.
-_RING = RING
-
-
 class RemovableOracle:
     """Exact "is tile ``t`` removable?" queries without a full Tarjan pass
     per transfer in the common case.
@@ -490,12 +485,7 @@ class RemovableOracle:
             return n == 2
         if self._cut is not None:
             return t not in self._cut
-        x, y = t
-        mask = 0
-        for i, (dx, dy) in enumerate(_RING):
-            if (x + dx, y + dy) in tiles:
-                mask |= 1 << i
-        reps = _RING_TABLE[mask]
+        reps = ring_groups(tiles, t)
         if len(reps) <= 1:
             self.stats["ring"] += 1
             return True
@@ -506,8 +496,7 @@ class RemovableOracle:
             return False
         budget = 2 * n - self.work
         if budget > 0:
-            res = self._lockstep(t, [(x + _RING[i][0], y + _RING[i][1])
-                                     for i in reps], budget)
+            res = self._lockstep(t, reps, budget)
             if res is not None:
                 self.stats["lockstep"] += 1
                 return res

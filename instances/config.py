@@ -48,6 +48,18 @@ def _ring_arc_table() -> tuple[tuple[int, ...], ...]:
 RING_ARCS: tuple[tuple[int, ...], ...] = _ring_arc_table()
 
 
+def ring_groups(tiles: Collection[Cell], p: Cell) -> list[Cell]:
+    """One occupied 4-neighbour of ``p`` per group that the 3×3 ring
+    around p does not join (:data:`RING_ARCS`): one entry means ``p`` is
+    removable; several are the start cells for :func:`lockstep_split`."""
+    x, y = p
+    mask = 0
+    for i, (dx, dy) in enumerate(RING):
+        if (x + dx, y + dy) in tiles:
+            mask |= 1 << i
+    return [(x + RING[i][0], y + RING[i][1]) for i in RING_ARCS[mask]]
+
+
 def lockstep_split(tiles: Collection[Cell], p: Cell,
                    starts: Sequence[Cell], budget: int,
                    witness: bool = False
