@@ -123,12 +123,8 @@ from instances.instance import Instance
 from instances.result import Result, Status
 from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
 from instances.verify import verify
-from lower_bounds.moment import moment_value, travel_moves
-
-try:  # C assignment solver for the matching; pure-Python fallback below.
-    from scipy.optimize import linear_sum_assignment as _lsa
-except ImportError:  # pragma: no cover
-    _lsa = None
+from lower_bounds.moment import GRID_MAX
+from solvers import astar_kernels as _k
 
 _SH = 12            # robot index bits in a state key
 _MAXCELLS = 1 << _SH
@@ -165,62 +161,6 @@ class TripMetric:
         return self.table
 
 
-def _assignment(rows: list[list[float]]) -> float:
-    """Minimum-cost perfect matching value of a square cost matrix."""
-    k = len(rows)
-    if k == 0:
-        return 0.0
-    if k == 1:
-        return rows[0][0]
-    if k == 2:
-        return min(rows[0][0] + rows[1][1], rows[0][1] + rows[1][0])
-    if _lsa is not None:
-        import numpy as np
-
-        a = np.array(rows)
-        i, j = _lsa(a)
-        return float(a[i, j].sum())
-    # Pure-Python Hungarian (O(k^3)), only without SciPy.
-    inf = math.inf
-    u = [0.0] * (k + 1)
-    v = [0.0] * (k + 1)
-    p = [0] * (k + 1)
-    way = [0] * (k + 1)
-    for i in range(1, k + 1):
-        p[0] = i
-        j0 = 0
-        minv = [inf] * (k + 1)
-        used = [False] * (k + 1)
-        while True:
-            used[j0] = True
-            i0 = p[j0]
-            delta = inf
-            j1 = 0
-            for j in range(1, k + 1):
-                if not used[j]:
-                    cur = rows[i0 - 1][j - 1] - u[i0] - v[j]
-                    if cur < minv[j]:
-                        minv[j] = cur
-                        way[j] = j0
-                    if minv[j] < delta:
-                        delta = minv[j]
-                        j1 = j
-            for j in range(k + 1):
-                if used[j]:
-                    u[p[j]] += delta
-                    v[j] -= delta
-                else:
-                    minv[j] -= delta
-            j0 = j1
-            if p[j0] == 0:
-                break
-        while j0:
-            j1 = way[j0]
-            p[j0] = p[j1]
-            j0 = j1
-    return sum(rows[p[j] - 1][j - 1] for j in range(1, k + 1))
-
-
 class _Grid:
     """Cell index that grows on demand; neighbour lists per index."""
 
@@ -230,6 +170,7 @@ class _Grid:
         self.nb: list[tuple[int, ...] | None] = []
         self.obstacles = obstacles
         self.blocked = 0  # bitmask of obstacle indices
+        self.xy = np.zeros((_MAXCELLS, 2), dtype=np.int64)  # kernel input
 
     def idx(self, c: Cell) -> int:
         i = self.index.get(c)
@@ -239,6 +180,7 @@ class _Grid:
                 raise MemoryError("cell index overflow")
             self.index[c] = i
             self.cells.append(c)
+            self.xy[i] = c
             self.nb.append(None)
             if c in self.obstacles:
                 self.blocked |= 1 << i
@@ -330,7 +272,6 @@ class _Search:
         self.r0 = g.idx(instance.robot)
         self.tcells = sorted(instance.target)
         self.use_moment = use_moment
-        self.tsum = [sum(c[a] for c in self.tcells) for a in (0, 1)]
         self.tlo = [min(c[a] for c in self.tcells) for a in (0, 1)]
         self.thi = [max(c[a] for c in self.tcells) for a in (0, 1)]
         self.scells = sorted(instance.start)
@@ -356,78 +297,45 @@ class _Search:
         self.extra_root = 0.0  # e.g. lower_bounds.best_lower_bound
 
     # ------------------------------------------------------------ bounds
+    def bounds(self, mask: int, r: int) -> tuple[float, float]:
+        """``(M(C), h(C, r))`` through one compiled kernel call
+        (:func:`solvers.astar_kernels.state_bounds`); ``M`` is cached on
+        the mask."""
+        T = self.T
+        out = mask & ~T
+        inn = T & ~mask
+        nb = ((mask | T).bit_length() >> 3) + 1
+        m0 = self.mcache.get(mask)
+        rx, ry = self.grid.cells[r]
+        c = self.cost
+        tlo, thi = self.tlo, self.thi
+        m, far, mom = _k.state_bounds(
+            np.frombuffer(out.to_bytes(nb, "little"), np.uint8),
+            np.frombuffer(inn.to_bytes(nb, "little"), np.uint8),
+            self.grid.xy, rx, ry, -1.0 if m0 is None else m0, c.pickup,
+            c.dropoff, c.move_loaded, c.move_empty, tlo[0], thi[0], tlo[1],
+            thi[1], self.use_moment, GRID_MAX)
+        if m0 is None:
+            if len(self.mcache) > 3_000_000:
+                self.mcache.clear()
+            self.mcache[mask] = m
+        cf = (self.pk * out.bit_count() + self.dp * inn.bit_count()
+              + self.mm * far)
+        return m, max(m, cf, mom)
+
     def M(self, mask: int) -> float:
         v = self.mcache.get(mask)
         if v is not None:
             return v
-        cells = self.grid.cells
-        outs = [cells[i] for i in _bits(mask & ~self.T)]
-        ins = [cells[i] for i in _bits(self.T & ~mask)]
-        if len(outs) > 12 and _lsa is not None:  # large: numpy matrix
-            o = np.asarray(outs, dtype=np.int64)
-            t = np.asarray(ins, dtype=np.int64)
-            a = self._ltab(np.abs(o[:, None, :] - t[None, :, :]).sum(axis=2))
-            i, j = _lsa(a)
-            v = float(a[i, j].sum())
-        else:
-            Lt = self.Lt
-            try:
-                rows = [[Lt[abs(ox - ix) + abs(oy - iy)] for ix, iy in ins]
-                        for ox, oy in outs]
-            except IndexError:
-                L = self.L
-                rows = [[L(abs(ox - ix) + abs(oy - iy)) for ix, iy in ins]
-                        for ox, oy in outs]
-            v = _assignment(rows)
-        if len(self.mcache) > 3_000_000:
-            self.mcache.clear()
-        self.mcache[mask] = v
-        return v
+        return self.bounds(mask, self.r0)[0]
 
     def count(self, mask: int) -> float:
         return (self.pk * (mask & ~self.T).bit_count()
                 + self.dp * (self.T & ~mask).bit_count())
 
-    def CF(self, mask: int, r: int) -> float:
-        cells = self.grid.cells
-        rx, ry = cells[r]
-        far = 0
-        for i in _bits(mask ^ self.T):
-            if i == r:
-                g0 = 1
-            else:
-                x, y = cells[i]
-                g0 = abs(x - rx) + abs(y - ry) - 1
-            if g0 > far:
-                far = g0
-        return self.count(mask) + self.mm * far
-
     def h(self, mask: int, r: int) -> float:
-        m = self.M(mask)
-        v = max(m, self.CF(mask, r))
-        if self.use_moment and mask != self.T:
-            v = max(v, self.moment(mask, r, m))
-        return v
-
-    def moment(self, mask: int, r: int, m: float) -> float:
-        """:func:`lower_bounds.moment.moment_value` for ``(C, r)`` with
-        the trip matching ``m`` (admissible; it only ever raises a
-        key)."""
-        cells = self.grid.cells
-        sx = sy = 0
-        for i in _bits(mask):
-            x, y = cells[i]
-            sx += x
-            sy += y
-        rx, ry = cells[r]
-        n_out = (mask & ~self.T).bit_count()
-        n_in = (self.T & ~mask).bit_count()
-        mis = [cells[i] for i in _bits(mask ^ self.T)]
-        travel = travel_moves((rx, ry), mis, self.tcells)
-        return moment_value(m, self.tsum[0] - sx, self.tsum[1] - sy,
-                            (self.tlo[0] - rx, self.thi[0] - rx),
-                            (self.tlo[1] - ry, self.thi[1] - ry),
-                            n_out, n_in, False, self.cost, travel)
+        """``max(M, CF, moment)`` (see the module docstring)."""
+        return self.bounds(mask, r)[1]
 
     def is_allowed(self, q: int) -> bool:
         """Proven region test for dropping on cell index ``q``: the
@@ -650,7 +558,7 @@ class _Search:
         """``min over open of g + h`` (valid lower bound on OPT)."""
         best = math.inf
         w = self.w
-        for f, ng, _k, _ex in heap:
+        for f, ng, _key, _ex in heap:
             v = -ng + (f + ng) / w
             if v < best:
                 best = v
@@ -688,22 +596,13 @@ class _Search:
             if g + (f - g) / self.w >= self.UB - _EPS and self.UB_has_sched:
                 continue  # cannot improve on the incumbent
             if exact < 2:
-                # Staged evaluation: matching and count_far first (level
-                # 1), the moment bound only for states that survive it.
-                mask = key >> _SH
-                r = key & (_MAXCELLS - 1)
-                if exact == 0:
-                    hx = max(self.M(mask), self.CF(mask, r))
-                    f2 = g + self.w * hx
-                    if f2 > f + _EPS:
-                        heapq.heappush(heap, (f2, ng, key, 1))
-                        continue
-                if self.use_moment and mask != self.T:
-                    hx = self.moment(mask, r, self.M(mask))
-                    f2 = g + self.w * hx
-                    if f2 > f + _EPS:
-                        heapq.heappush(heap, (f2, ng, key, 2))
-                        continue
+                # The key was a cheap bound from the parent; evaluate the
+                # full heuristic once and re-queue if it rose.
+                hx = self.h(key >> _SH, key & (_MAXCELLS - 1))
+                f2 = g + self.w * hx
+                if f2 > f + _EPS:
+                    heapq.heappush(heap, (f2, ng, key, 2))
+                    continue
             self.expanded += 1
             self.expand(key, g, heap)
         else:

@@ -212,11 +212,11 @@ class CpsatModel:
             check_deadline(deadline)
             m.add(z[t + 1] == z[t] + sum(step_terms[t]))
         if cuts:
-            for t in range(1, H):
-                m.add(sum(tm.phi_t[i] * x[i, t] for i in range(V))
-                      + wd * c[t] <= z[H] - z[t])
-                m.add(sum(tm.phi_s[i] * x[i, t] for i in range(V))
-                      <= z[t])
+            for side, coef, const, carry in tm.potential_cuts():
+                for t in range(1, H):
+                    lhs = (sum(coef[i] * x[i, t] for i in range(V) if coef[i])
+                           + const + carry * c[t])
+                    m.add(lhs <= (z[H] - z[t] if side == "rest" else z[t]))
         self.objective = z[H]
         m.add(self.objective >= lb_scaled)
         m.minimize(self.objective)

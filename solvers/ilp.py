@@ -193,10 +193,11 @@ class IlpModel:
             check_deadline(deadline)
             P += z[t + 1] == z[t] + lsum(step_terms[t])
         if cuts:
-            for t in range(1, H):
-                P += (lsum(tm.phi_t[i] * x[i, t] for i in range(V))
-                      + wd * c[t] <= z[H] - z[t])
-                P += lsum(tm.phi_s[i] * x[i, t] for i in range(V)) <= z[t]
+            for side, coef, const, carry in tm.potential_cuts():
+                for t in range(1, H):
+                    lhs = (lsum(coef[i] * x[i, t] for i in range(V) if coef[i])
+                           + const + carry * c[t])
+                    P += lhs <= (z[H] - z[t] if side == "rest" else z[t])
         obj = z[H]
         P += obj >= lb_scaled
         P.setObjective(lsum([obj]))

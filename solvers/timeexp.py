@@ -243,6 +243,8 @@ class TimeModel:
     x_from: tuple[int, ...] = field(init=False)
     phi_t: tuple[int, ...] = field(init=False)
     phi_s: tuple[int, ...] = field(init=False)
+    dual_t: tuple[tuple[int, ...], int] | None = field(init=False)
+    dual_s: tuple[tuple[int, ...], int] | None = field(init=False)
 
     def __post_init__(self) -> None:
         self.cells = tuple(sorted(self.cells, key=lambda c: (c[1], c[0])))
@@ -286,6 +288,32 @@ class TimeModel:
 
         self.phi_t = tuple(phi(c, inst.target) for c in self.cells)
         self.phi_s = tuple(phi(c, inst.start) for c in self.cells)
+        self.dual_t, self.dual_s = _kr_potentials(self)
+
+    def potential_cuts(self) -> list[tuple[str, tuple[int, ...], int, int]]:
+        """Linear bounds on the cost still to pay / already paid at state t.
+
+        Rows ``(side, coef, const, carry)``: side ``"rest"`` means
+        ``Σ_v coef[v]·x[v,t] + const + carry·c[t] ≤ z[H] − z[t]``, side
+        ``"done"`` means ``… ≤ z[t]``. Proof: the trips still to come move
+        the tiles of ``C_t`` (the carried one from its drop cell) onto T,
+        so they cost at least the c'-matching ``C_t → T`` (§6), and by LP
+        duality at least ``Σ_{v∈C_t} α_v + Σ_T β`` for any feasible dual;
+        with ``β ≤ 0`` every ``α_v = min_t c'(v,t) − β_t ≥ 0``, so the
+        carried tile adds ``≥ w_d`` (its drop). Symmetrically for the trips
+        done (``S → C_t ∪ {p}`` plus the pending pickup ``w_p``). The
+        potentials ``phi`` are the dual with ``β = 0``; the ``dual_*`` rows
+        are an optimal dual (Kantorovich–Rubinstein: a metric's transport
+        optimum has a Lipschitz dual, shifted to ``β ≤ 0`` without loss),
+        so at t = 0 they equal the matching bound.
+        """
+        wd, wp = self.weights[3], self.weights[2]
+        rows = [("rest", self.phi_t, 0, wd), ("done", self.phi_s, 0, 0)]
+        if self.dual_t is not None:
+            rows.append(("rest", self.dual_t[0], self.dual_t[1], wd))
+        if self.dual_s is not None:
+            rows.append(("done", self.dual_s[0], self.dual_s[1], wp))
+        return rows
 
     @property
     def n(self) -> int:
@@ -429,6 +457,57 @@ class TimeModel:
             name = {MV: MOVE, PK: PICKUP, DP: DROPOFF}[kind]
             ops.append(Op(name, x, y))
         return Schedule(self.instance.robot, tuple(ops))
+
+
+def _kr_potentials(tm: TimeModel):
+    """Integer optimal duals of the c'-matching S → T with the far side
+    ``≤ 0``, extended to every region cell: ``((coef per cell, Σ far
+    side) for "rest", the same for "done")``, or ``None`` each when the LP
+    fails (the cuts are then skipped; never an invalid row)."""
+    try:
+        import numpy as np
+        from scipy.optimize import linprog
+    except ImportError:  # pragma: no cover
+        return None, None
+    we, wl, wp, wd = tm.weights
+    metric = ChainMetric(CostModel(float(we), float(wl), float(wp),
+                                   float(wd)))
+    inst = tm.instance
+    S, T = sorted(inst.start), sorted(inst.target)
+    n = len(S)
+    cst = np.array([[metric(manhattan(s, t)) for t in T] for s in S])
+    # variables: a_s (n, free), b_t (n, <= 0); maximise Σa + Σb.
+    A = np.zeros((n * n, 2 * n))
+    for i in range(n):
+        for j in range(n):
+            A[i * n + j, i] = 1
+            A[i * n + j, n + j] = 1
+    out = []
+    for far_rows in (False, True):
+        # "rest": far side = T columns (b <= 0); "done": far side = S rows.
+        bounds = ([(None, None)] * n + [(None, 0)] * n if not far_rows
+                  else [(None, 0)] * n + [(None, None)] * n)
+        try:
+            res = linprog(-np.ones(2 * n), A_ub=A, b_ub=cst.ravel(),
+                          bounds=bounds, method="highs")
+        except Exception:  # pragma: no cover
+            out.append(None)
+            continue
+        if res.status != 0:
+            out.append(None)
+            continue
+        if not far_rows:
+            far = [min(0, round(v)) for v in res.x[n:]]
+            coef = tuple(max(0, int(min(metric(manhattan(c, t)) - b
+                                        for t, b in zip(T, far, strict=True))))
+                         for c in tm.cells)
+        else:
+            far = [min(0, round(v)) for v in res.x[:n]]
+            coef = tuple(max(0, int(min(metric(manhattan(s, c)) - b
+                                        for s, b in zip(S, far, strict=True))))
+                         for c in tm.cells)
+        out.append((coef, int(sum(far))))
+    return out[0], out[1]
 
 
 @dataclass

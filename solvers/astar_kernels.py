@@ -1,0 +1,301 @@
+"""Compiled inner loops of the A* heuristic (numba; pure Python without it).
+
+Each kernel is a line-by-line transcription of a reference implementation
+elsewhere in the package, and the tests compare them on random inputs:
+
+* :func:`trip_L` — :class:`solvers.astar.TripMetric` (closed form);
+* :func:`matching` — the trip-metric perfect matching ``Out → In`` (the
+  reference is :func:`scipy.optimize.linear_sum_assignment`); a Hungarian
+  algorithm in O(k³);
+* :func:`far_moves` — the far term of ``count_far``;
+* :func:`travel` — :func:`lower_bounds.moment.travel_moves`;
+* :func:`moment` — :func:`lower_bounds.moment.moment_value` (same grid,
+  same relaxation above ``grid_max`` pairs).
+
+Without numba (``HAVE_NUMBA`` false) the same functions run as plain
+Python: slower, same values.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:
+    from numba import njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - numba is a dependency
+    HAVE_NUMBA = False
+
+    def njit(*args, **kwargs):  # type: ignore[no-redef]
+        if args and callable(args[0]):
+            return args[0]
+        return lambda f: f
+
+
+@njit(cache=True)
+def trip_L(d: int, pd: float, ml: float) -> float:
+    """The trip metric ``L(d) = min_k k·pd + ml·max(d − 2k, d mod 2)``."""
+    if d == 0:
+        return 0.0
+    odd = d % 2
+    k = max(1, d // 2)
+    a = pd + ml * max(d - 2, odd)
+    b = k * pd + ml * max(d - 2 * k, odd)
+    return a if a < b else b
+
+
+@njit(cache=True)
+def _hungarian(a: np.ndarray) -> float:
+    """Minimum-cost perfect matching value of the square matrix ``a``."""
+    k = a.shape[0]
+    if k == 0:
+        return 0.0
+    inf = np.inf
+    u = np.zeros(k + 1)
+    v = np.zeros(k + 1)
+    p = np.zeros(k + 1, dtype=np.int64)
+    way = np.zeros(k + 1, dtype=np.int64)
+    minv = np.empty(k + 1)
+    used = np.zeros(k + 1, dtype=np.bool_)
+    for i in range(1, k + 1):
+        p[0] = i
+        j0 = 0
+        for j in range(k + 1):
+            minv[j] = inf
+            used[j] = False
+        while True:
+            used[j0] = True
+            i0 = p[j0]
+            delta = inf
+            j1 = 0
+            for j in range(1, k + 1):
+                if not used[j]:
+                    cur = a[i0 - 1, j - 1] - u[i0] - v[j]
+                    if cur < minv[j]:
+                        minv[j] = cur
+                        way[j] = j0
+                    if minv[j] < delta:
+                        delta = minv[j]
+                        j1 = j
+            for j in range(k + 1):
+                if used[j]:
+                    u[p[j]] += delta
+                    v[j] -= delta
+                else:
+                    minv[j] -= delta
+            j0 = j1
+            if p[j0] == 0:
+                break
+        while j0:
+            j1 = way[j0]
+            p[j0] = p[j1]
+            j0 = j1
+    total = 0.0
+    for j in range(1, k + 1):
+        total += a[p[j] - 1, j - 1]
+    return total
+
+
+@njit(cache=True)
+def matching(oxy: np.ndarray, ixy: np.ndarray, pd: float, ml: float
+             ) -> float:
+    """Trip-metric min-cost perfect matching between the rows of ``oxy``
+    and ``ixy`` (equal counts, integer coordinates)."""
+    k = oxy.shape[0]
+    a = np.empty((k, k))
+    for i in range(k):
+        for j in range(k):
+            d = abs(oxy[i, 0] - ixy[j, 0]) + abs(oxy[i, 1] - ixy[j, 1])
+            a[i, j] = trip_L(d, pd, ml)
+    if k == 1:
+        return a[0, 0]
+    if k == 2:
+        return min(a[0, 0] + a[1, 1], a[0, 1] + a[1, 0])
+    return _hungarian(a)
+
+
+@njit(cache=True)
+def far_moves(mis: np.ndarray, rx: int, ry: int) -> int:
+    """``max_a g0(r, a)`` over the misplaced cells: ``d(r, a) − 1``, and 1
+    for ``a = r``."""
+    far = 0
+    for i in range(mis.shape[0]):
+        x = mis[i, 0]
+        y = mis[i, 1]
+        g0 = 1 if x == rx and y == ry else abs(x - rx) + abs(y - ry) - 1
+        if g0 > far:
+            far = g0
+    return far
+
+
+@njit(cache=True)
+def _travel_1d(r: int, lo: int, hi: int, e_lo: int, e_hi: int) -> int:
+    x1 = min(r, lo)
+    xe = max(x1, hi)
+    a = (r - x1) + max(hi - x1, 0) + max(e_lo - xe, 0) + max(xe - e_hi, 0)
+    x2 = max(r, hi)
+    xe = min(x2, lo)
+    b = (x2 - r) + max(x2 - lo, 0) + max(e_lo - xe, 0) + max(xe - e_hi, 0)
+    return min(a, b)
+
+
+@njit(cache=True)
+def travel(mis: np.ndarray, rx: int, ry: int, tlo_x: int, thi_x: int,
+           tlo_y: int, thi_y: int) -> int:
+    """:func:`lower_bounds.moment.travel_moves` for the misplaced cells
+    ``mis`` and the target's bounding box."""
+    if mis.shape[0] == 0:
+        return 0
+    lox = hix = mis[0, 0]
+    loy = hiy = mis[0, 1]
+    for i in range(1, mis.shape[0]):
+        lox = min(lox, mis[i, 0])
+        hix = max(hix, mis[i, 0])
+        loy = min(loy, mis[i, 1])
+        hiy = max(hiy, mis[i, 1])
+    return (_travel_1d(rx, lox + 1, hix - 1, tlo_x, thi_x)
+            + _travel_1d(ry, loy + 1, hiy - 1, tlo_y, thi_y))
+
+
+@njit(cache=True)
+def _outside(f: int, lo: int, hi: int) -> int:
+    return max(lo - f, 0) + max(f - hi, 0)
+
+
+@njit(cache=True)
+def _axis(X: int, lo: int, hi: int, use: bool, g: int):
+    """``(|F|, e)`` of one axis for the stop gain ``g`` (0, 0 when the
+    axis is relaxed)."""
+    if not use:
+        return 0, 0
+    f = X - g
+    return abs(f), _outside(f, lo, hi)
+
+
+@njit(cache=True)
+def _grid_min(tm: float, X: int, Y: int, rxlo: int, rxhi: int, rylo: int,
+              ryhi: int, use_x: bool, use_y: bool, n_out: int, n_in: int,
+              c: int, pk: float, dp: float, ml: float, me: float,
+              trav: int) -> float:
+    gx_lo, gx_hi = (min(0, X, X - rxhi), max(0, X, X - rxlo)) if use_x \
+        else (0, 0)
+    gy_lo, gy_hi = (min(0, Y, Y - ryhi), max(0, Y, Y - rylo)) if use_y \
+        else (0, 0)
+    base_p = max(n_out, n_in - c, 0)
+    best = np.inf
+    for gx in range(gx_lo, gx_hi + 1):
+        ax = abs(gx)
+        Fx, ex = _axis(X, rxlo, rxhi, use_x, gx)
+        for gy in range(gy_lo, gy_hi + 1):
+            ay = abs(gy)
+            Fy, ey = _axis(Y, rylo, ryhi, use_y, gy)
+            p = max(base_p, (ax + ay - c + 1) // 2)
+            hand = (pk + dp) * p + dp * c
+            F = Fx + Fy
+            e = ex + ey
+            s = max((max(ax, ay) + 1) // 2 - 1, trav)
+            for kk in range(3):
+                if kk == 0:
+                    L = float(F)
+                elif kk == 1:
+                    L = float(max(F, s - e))
+                else:
+                    if ml <= 0:
+                        continue
+                    L = max(float(F), (tm - hand) / ml)
+                v = max(tm, hand + ml * L) + me * max(float(e), s - L)
+                if v < best:
+                    best = v
+    return best
+
+
+@njit(cache=True)
+def moment(tm: float, X: int, Y: int, rxlo: int, rxhi: int, rylo: int,
+           ryhi: int, n_out: int, n_in: int, c: int, pk: float, dp: float,
+           ml: float, me: float, trav: int, grid_max: int) -> float:
+    """:func:`lower_bounds.moment.moment_value` (same arguments, the
+    ranges unpacked, ``c`` = 1 when carrying)."""
+    nx = max(0, X, X - rxlo) - min(0, X, X - rxhi) + 1
+    ny = max(0, Y, Y - rylo) - min(0, Y, Y - ryhi) + 1
+    if nx * ny <= grid_max:
+        return _grid_min(tm, X, Y, rxlo, rxhi, rylo, ryhi, True, True,
+                         n_out, n_in, c, pk, dp, ml, me, trav)
+    a = _grid_min(tm, X, Y, rxlo, rxhi, rylo, ryhi, True, False,
+                  n_out, n_in, c, pk, dp, ml, me, trav)
+    b = _grid_min(tm, X, Y, rxlo, rxhi, rylo, ryhi, False, True,
+                  n_out, n_in, c, pk, dp, ml, me, trav)
+    return max(a, b)
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel once."""
+    o = np.zeros((3, 2), dtype=np.int64)
+    i = np.ones((3, 2), dtype=np.int64)
+    matching(o, i, 2.0, 1.0)
+    far_moves(o, 0, 0)
+    travel(o, 0, 0, 0, 1, 0, 1)
+    moment(3.0, 2, 1, 0, 1, 0, 1, 1, 1, 0, 1.0, 1.0, 1.0, 1.0, 1, 1000)
+    assert math.isfinite(trip_L(3, 2.0, 1.0))
+
+
+@njit(cache=True)
+def _decode(b: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Coordinates of the set bits of the little-endian bytes ``b``."""
+    k = 0
+    for byte in b:
+        v = int(byte)
+        while v:
+            v &= v - 1
+            k += 1
+    out = np.empty((k, 2), dtype=np.int64)
+    k = 0
+    for j in range(b.shape[0]):
+        v = int(b[j])
+        bit = 0
+        while v:
+            if v & 1:
+                out[k, 0] = xy[8 * j + bit, 0]
+                out[k, 1] = xy[8 * j + bit, 1]
+                k += 1
+            v >>= 1
+            bit += 1
+    return out
+
+
+@njit(cache=True)
+def state_bounds(ob: np.ndarray, ib: np.ndarray, xy: np.ndarray, rx: int,
+                 ry: int, m_known: float, pk: float, dp: float, ml: float,
+                 me: float, tlo_x: int, thi_x: int, tlo_y: int, thi_y: int,
+                 use_moment: bool, grid_max: int):
+    """For the state with Out / In given as bitmask bytes ``ob`` / ``ib``
+    over the cell coordinates ``xy`` and the robot on ``(rx, ry)``:
+    ``(M, far, moment)`` — the trip matching (``m_known`` when ≥ 0), the
+    far term of count_far (:func:`far_moves`) and the moment bound
+    (:func:`moment`, 0 when ``use_moment`` is false or nothing is
+    misplaced)."""
+    o = _decode(ob, xy)
+    i = _decode(ib, xy)
+    k = o.shape[0]
+    m = m_known if m_known >= 0 else matching(o, i, pk + dp, ml)
+    mis = np.empty((2 * k, 2), dtype=np.int64)
+    mis[:k] = o
+    mis[k:] = i
+    far = far_moves(mis, rx, ry)
+    mom = 0.0
+    if use_moment and k + i.shape[0] > 0:
+        X = 0
+        Y = 0
+        for j in range(i.shape[0]):
+            X += i[j, 0]
+            Y += i[j, 1]
+        for j in range(k):
+            X -= o[j, 0]
+            Y -= o[j, 1]
+        trav = travel(mis, rx, ry, tlo_x, thi_x, tlo_y, thi_y)
+        mom = moment(m, X, Y, tlo_x - rx, thi_x - rx, tlo_y - ry,
+                     thi_y - ry, k, i.shape[0], 0, pk, dp, ml, me, trav,
+                     grid_max)
+    return m, far, mom
