@@ -39,11 +39,12 @@ Heuristic (admissible for any :class:`~instances.cost.CostModel`)
   the moment–stop bound coupled with ``M``. It is admissible but not
   consistent, so the search re-opens states that are reached again more
   cheaply; the termination test (open minimum ≥ incumbent) needs
-  admissibility only. It is evaluated in a second stage, only for states
-  that survive ``max(M, CF)`` at the top of the heap. Measured: at n = 8
-  it halves the expansions but costs about as much time as it saves; in
-  the weighted anytime mode it finds better incumbents (n = 20: 254 vs
-  275, 599 vs 636, 119 vs 139 after 20 s).
+  admissibility only. In the weighted anytime mode it finds better
+  incumbents (n = 20: 254 vs 275, 599 vs 636, 119 vs 139 after 20 s).
+
+The three terms are computed together by one compiled kernel per popped
+state (:func:`solvers.astar_kernels.state_bounds`, numba; each kernel is
+tested equal to its reference in ``lower_bounds``).
 
 Only Z² distances enter, never walks through the current tiles (later
 drops may build shortcuts). ``M`` depends on ``C`` only and is cached on
@@ -94,12 +95,12 @@ Incumbents: the cheaper of ``initial`` and GLC's schedule; with
 ``weight = 1`` and a time limit, a weighted run (``warm_weight = 2``) gets
 ``warm = 10 %`` of the limit first and its schedule seeds the exact run.
 
-Measured (benchmarks/bench_astar.py, pure Python, shared 2-core CPU, 30 s
-CPU per instance, 5 instances per n): all n ≤ 6 and 4/5 at n = 8 proven;
-at n = 10–12 only the overlap instances (the separated / bisector ones
-have OPT − h ≥ 10 and stay open); 5–13× faster than the operation-level
-BFS at n = 6–7. The heuristic ignores the empty walks back between trips,
-the dominant part of OPT − h on separated instances.
+Measured (``benchmarks/bench_astar.py``, 60 s CPU per instance, 20
+instances per n): every instance up to n = 8 proven (median 6.7 s); at
+n = 10 all overlap and most separated instances, no two-bisector one.
+The heuristic ignores the empty walks back between trips, the dominant
+part of OPT − h on separated and two-bisector instances, so the search
+is exponential in that gap.
 
 Encoding: cells get indices on demand; ``C`` is an int bitmask, a state
 key is ``C << 12 | r``. The robot-independent part of an expansion (cut

@@ -26,225 +26,86 @@ from instances.cost import CostModel
 from instances.instance import Instance
 from instances.result import Result
 from instances.schedule import Schedule
+from solvers.formulation import build
 from solvers.timeexp import (
-    DP,
-    MV,
-    NOP,
-    PK,
     BuildTimeout,
     Outcome,
     TimeModel,
     Trajectory,
-    check_deadline,
     run_exact,
 )
 
 
+class _Emitter:
+    """:class:`solvers.formulation.Emitter` for PuLP: implications as
+    ``lit ≤ v`` / ``lit ≤ 1 − v`` (only those the frames do not imply),
+    conditional rows by big-M, flows and costs continuous."""
+
+    def __init__(self, prob):
+        import pulp
+
+        self.P = prob
+        self.pulp = pulp
+        add_var = getattr(prob, "add_variable", None)
+        if add_var is not None:  # PuLP >= 3.3 (LpVariable deprecated)
+            self._new = lambda name, lo, hi, cat: add_var(name, lo, hi,
+                                                          cat=cat)
+        else:
+            self._new = lambda name, lo, hi, cat: pulp.LpVariable(
+                name, lo, hi, cat=cat)
+
+    def bool(self, name: str, fixed: int | None = None):
+        # (LpBinary would reset the bounds to [0, 1]: use LpInteger)
+        lo, hi = (0, 1) if fixed is None else (fixed, fixed)
+        return self._new(name, lo, hi, self.pulp.LpInteger)
+
+    def num(self, name: str, lo: int, hi: int):
+        return self._new(name, lo, hi, self.pulp.LpContinuous)
+
+    def lsum(self, terms):
+        return self.pulp.lpSum(terms)
+
+    def add(self, row) -> None:
+        if isinstance(row, bool):  # a row without variables
+            if not row:
+                raise ValueError("infeasible constant row")
+            return
+        self.P += row
+
+    def add_if(self, expr, lit, big: int) -> None:
+        self.P += expr <= big * (1 - lit)
+        self.P += expr >= -big * (1 - lit)
+
+    def imply(self, lit, conds, redundant: bool) -> None:
+        if redundant:
+            return
+        for v, val in conds:
+            self.P += (lit <= v) if val else (lit <= 1 - v)
+
+
 class IlpModel:
-    """The PuLP formulation of one :class:`TimeModel`; constraint blocks
-    mirror :class:`solvers.cpsat.CpsatModel` one for one."""
+    """The PuLP formulation of one :class:`TimeModel`
+    (:func:`solvers.formulation.build`, the same blocks as
+    :class:`solvers.cpsat.CpsatModel`)."""
 
     def __init__(self, tm: TimeModel, lb_scaled: int,
                  cuts: bool = True, deadline: float | None = None):
         import pulp
 
         self.tm = tm
-        P = self.prob = pulp.LpProblem("tilemover", pulp.LpMinimize)
-        V, H, n = len(tm.cells), tm.horizon, tm.n
-        arcs = tm.arcs
-        lsum = pulp.lpSum
-        add_var = getattr(P, "add_variable", None)
-
-        def newvar(name: str, lo: float, hi: float | None,
-                   cat: str = pulp.LpContinuous):
-            if add_var is not None:  # PuLP >= 3.3 (LpVariable deprecated)
-                return add_var(name, lo, hi, cat=cat)
-            return pulp.LpVariable(name, lo, hi, cat=cat)
-
-        def binvar(name: str, fixed: int | None = None):
-            # (LpBinary would reset the bounds to [0, 1]: use LpInteger)
-            lo, hi = (0, 1) if fixed is None else (fixed, fixed)
-            return newvar(name, lo, hi, pulp.LpInteger)
-
-        self.x, self.r, self.c = {}, {}, {}
-        for t in range(H + 1):
-            check_deadline(deadline)
-            for i in range(V):
-                self.x[i, t] = binvar(f"x{i}_{t}", tm.x_fixed(i, t))
-                fr = None if tm.r_allowed(i, t) else 0
-                if t == 0:
-                    fr = 1 if i == tm.r0 else 0
-                self.r[i, t] = binvar(f"r{i}_{t}", fr)
-            self.c[t] = binvar(f"c{t}", tm.c_fixed(t))
-        x, r, c = self.x, self.r, self.c
-        self.act: dict[tuple[str, int, int], Any] = {}
-        self.nop = {}
-        for t in range(H):
-            check_deadline(deadline)
-            for kind in (MV, PK, DP):
-                for a in range(len(arcs)):
-                    if tm.action_allowed(kind, a, t):
-                        self.act[kind, a, t] = binvar(f"{kind}{a}_{t}")
-            self.nop[t] = binvar(f"nop{t}")
-        act, nop = self.act, self.nop
-
-        def acts(kind: str, t: int, arc_ids) -> list:
-            return [act[kind, a, t] for a in arc_ids if (kind, a, t) in act]
-
-        all_arcs = range(len(arcs))
-        for t in range(H + 1):
-            check_deadline(deadline)
-            P += lsum(r[i, t] for i in range(V)) == 1
-            for i in range(V):
-                P += r[i, t] <= x[i, t]
-            P += lsum(x[i, t] for i in range(V)) + c[t] == n
-        self.pkany: dict[int, Any] = {}
-        for t in range(H):
-            check_deadline(deadline)
-            mvs, pks, dps = (acts(k, t, all_arcs) for k in (MV, PK, DP))
-            P += lsum([*mvs, *pks, *dps, nop[t]]) == 1
-            for i in range(V):
-                here = [*acts(MV, t, tm.out_arcs[i]),
-                        *acts(PK, t, tm.out_arcs[i]),
-                        *acts(DP, t, tm.out_arcs[i])]
-                if here:
-                    P += lsum(here) <= r[i, t]
-            # effects not implied by the frames below
-            for a in all_arcs:
-                w = arcs[a][1]
-                if (MV, a, t) in act:
-                    P += act[MV, a, t] <= x[w, t]
-            for i in range(V):
-                P += (x[i, t + 1] - x[i, t]
-                      == lsum(acts(DP, t, tm.in_arcs[i]))
-                      - lsum(acts(PK, t, tm.in_arcs[i])))
-                P += (r[i, t + 1] - r[i, t]
-                      == lsum(acts(MV, t, tm.in_arcs[i]))
-                      - lsum(acts(MV, t, tm.out_arcs[i])))
-            P += c[t + 1] - c[t] == lsum(pks) - lsum(dps)
-            if t + 1 < H:
-                P += nop[t] <= nop[t + 1]
-                if mvs:
-                    P += lsum(mvs) + nop[t + 1] <= 1
-            if pks:
-                self.pkany[t] = lsum(pks)
-        for k1, a1, k2, a2 in tm.undo_pairs():
-            for t in range(H - 1):
-                l1 = act.get((k1, a1, t))
-                l2 = act.get((k2, a2, t + 1))
-                if l1 is not None and l2 is not None:
-                    P += l1 + l2 <= 1
-        # Connectivity after pickups (big-M = n relaxes conservation) -----
-        self.f: dict[tuple[int, int], Any] = {}
-        self.s: dict[tuple[int, int], Any] = {}
-        cap = n - 1
-        for t, pa in self.pkany.items():
-            check_deadline(deadline)
-            tau = t + 1
-            for a, (u, w) in enumerate(arcs):
-                fv = newvar(f"f{a}_{tau}", 0, cap)
-                P += fv <= cap * x[u, tau]
-                P += fv <= cap * x[w, tau]
-                self.f[a, tau] = fv
-            for i in range(V):
-                sv = newvar(f"s{i}_{tau}", 0, cap)
-                P += sv <= cap * r[i, tau]
-                self.s[i, tau] = sv
-            P += lsum(self.s[i, tau] for i in range(V)) == cap * pa
-            for i in range(V):
-                bal = (lsum(self.f[a, tau] for a in tm.out_arcs[i])
-                       - lsum(self.f[a, tau] for a in tm.in_arcs[i])
-                       - self.s[i, tau] + x[i, tau])
-                P += bal <= n * (1 - pa)
-                P += bal >= -n * (1 - pa)
-        # Objective -------------------------------------------------------
-        we, wl, wp, wd = tm.weights
-        terms: list = []
-        step_terms: list[list] = []
-        self.lm = {}
-        for t in range(H):
-            check_deadline(deadline)
-            mvs, pks, dps = (acts(k, t, all_arcs) for k in (MV, PK, DP))
-            if tm.unit_objective:  # w * (1 - nop[t]), without constants
-                terms.append(we * lsum([*mvs, *pks, *dps]))
-                step_terms.append(terms)
-                terms = []
-                continue
-            if mvs and we != wl:
-                lm = binvar(f"lm{t}")
-                mv_t = lsum(mvs)
-                P += lm <= c[t]
-                P += lm <= mv_t
-                P += lm >= mv_t + c[t] - 1
-                self.lm[t] = lm
-                terms.append(we * (mv_t - lm) + wl * lm)
-            elif mvs:
-                terms.append(we * lsum(mvs))
-            if pks:
-                terms.append(wp * lsum(pks))
-            if dps:
-                terms.append(wd * lsum(dps))
-            step_terms.append(terms)
-            terms = []
-        # Cumulative cost z[t] (cost of steps < t) and potential cuts.
-        z = self.z = [0] + [newvar(f"z{t}", 0, None)
-                            for t in range(1, H + 1)]
-        for t in range(H):
-            check_deadline(deadline)
-            P += z[t + 1] == z[t] + lsum(step_terms[t])
-        if cuts:
-            for side, coef, const, carry in tm.potential_cuts():
-                for t in range(1, H):
-                    lhs = (lsum(coef[i] * x[i, t] for i in range(V) if coef[i])
-                           + const + carry * c[t])
-                    P += lhs <= (z[H] - z[t] if side == "rest" else z[t])
-        obj = z[H]
-        P += obj >= lb_scaled
-        P.setObjective(lsum([obj]))
+        self.prob = pulp.LpProblem("tilemover", pulp.LpMinimize)
+        self.form = build(tm, _Emitter(self.prob), lb_scaled, cuts,
+                          deadline)
+        self.prob.setObjective(pulp.lpSum([self.form.objective]))
 
     def start_values(self, traj: Trajectory) -> dict[str, float]:
         """Variable name → value for the HiGHS start solution."""
-        tm = self.tm
-        V = len(tm.cells)
-        val: dict[str, float] = {}
-        for t, (tiles, rob, car) in enumerate(traj.states):
-            for i in range(V):
-                val[self.x[i, t].name] = float(i in tiles)
-                val[self.r[i, t].name] = float(i == rob)
-            val[self.c[t].name] = float(car)
-        chosen = set()
-        for t, (kind, a) in enumerate(traj.actions):
-            val[self.nop[t].name] = float(kind == NOP)
-            if kind != NOP:
-                chosen.add((kind, a, t))
-        for key, v in self.act.items():
-            val[v.name] = float(key in chosen)
-        for t in self.pkany:
-            kind, _ = traj.actions[t]
-            tau = t + 1
-            flow: dict[int, int] = {}
-            supply = 0
-            tiles, rob, _car = traj.states[tau]
-            if kind == PK:
-                flow, supply = tm.flow_of(tiles, rob)
-            for a in range(len(tm.arcs)):
-                val[self.f[a, tau].name] = float(flow.get(a, 0))
-            for i in range(V):
-                val[self.s[i, tau].name] = float(supply if i == rob else 0)
-        for t, lm in self.lm.items():
-            kind, _ = traj.actions[t]
-            val[lm.name] = float(kind == MV and traj.states[t][2])
-        for t, zt in enumerate(tm.cumulative_cost(traj)):
-            if t > 0:
-                val[self.z[t].name] = float(zt)
-        return val
+        return {var.name: float(value)
+                for var, value in self.form.hint(traj)}
 
     def actions(self) -> list[tuple[str, int]]:
-        out: list[tuple[str, int]] = [(NOP, -1)] * self.tm.horizon
-        for (kind, a, t), v in self.act.items():
-            if v.varValue is not None and v.varValue > 0.5:
-                out[t] = (kind, a)
-        return out
+        return self.form.actions(
+            lambda v: v.varValue is not None and v.varValue > 0.5)
 
 
 @contextlib.contextmanager

@@ -13,9 +13,9 @@ model. Windows are drawn at random (seeded); a window size is retired
 after ``3·trips`` fruitless tries in a row.
 
 Guarantee: every schedule returned is verified and costs no more than the
-incumbent. The lower bound is the larger of weighted A*'s proven bound and
-:func:`lower_bounds.best_lower_bound`; ``optimal`` only when the cost
-meets it.
+incumbent. The lower bound is weighted A*'s proven bound (which includes
+:func:`lower_bounds.best_lower_bound` at the root); ``optimal`` only when
+the cost meets it.
 """
 
 from __future__ import annotations
@@ -134,6 +134,8 @@ def improve(instance: Instance, schedule: Schedule, cost: CostModel, *,
         if new_ops is None:
             fails[w] += 1
             continue
+        if clock() >= deadline:
+            break  # no time left to verify the splice: keep the best
         cand = Schedule(instance.robot, tuple(new_ops))
         v = verify(instance, cand, cost)
         if v.ok and v.cost < best_cost - _EPS:
@@ -165,9 +167,10 @@ def lns(instance: Instance, *, cost: CostModel | None = None,
                   weight=weight, clock=clock, seed=seed)
     prm = dict(params, astar_share=astar_share, weight=weight,
                window_time=window_time, clock=clock, time_limit=limit)
+    # A*'s bound already includes lower_bounds.best_lower_bound at the
+    # root (root_bounds=True); computing it again here cost seconds past
+    # the limit on 1,000 tiles.
     lb = first.lower_bound or 0.0
-    from lower_bounds import best_lower_bound
-    lb = max(lb, best_lower_bound(instance, cost=cost))
     if first.schedule is None:
         return Result("lns", instance.name, first.status, None,
                       lower_bound=lb, params=prm,

@@ -258,3 +258,44 @@ def test_ilp_stops_when_highs_overruns_its_time_limit():
     assert time.perf_counter() - t0 < 25
     assert res.status in (Status.TIMEOUT, Status.OPTIMAL)
     assert res.schedule is not None and res.lower_bound <= res.cost
+
+
+@pytest.mark.parametrize("cost", [CostModel.unit(), CostModel(1, 2, 1, 1),
+                                  CostModel(0.5, 1.5, 2, 1)])
+def test_potential_cuts_hold_along_optimal_schedules(cost):
+    """Every cut row (phi and the Kantorovich-Rubinstein duals) is a valid
+    bound at every state of an optimal schedule: ``rest`` rows never exceed
+    the cost still to pay, ``done`` rows never exceed the cost paid; at the
+    start the ``rest`` dual equals the c'-matching (the dual is optimal)."""
+    rng = random.Random(99)
+    checked = tight = 0
+    for trial in range(70):
+        n = 3 + trial % 4
+        inst = random_instance(n, rng)
+        if inst.start == inst.target:
+            continue
+        res = solve(inst, "astar", cost=cost)
+        assert res.status == Status.OPTIMAL
+        sched = res.schedule
+        cells = set(timeexp._cells_of(inst, sched)) | inst.start | inst.target
+        weights, scale = timeexp.integer_weights(cost)
+        tm = timeexp.TimeModel(inst, tuple(cells),
+                               len(sched.operations) + 1, weights, scale)
+        traj = tm.trajectory(sched)
+        assert traj is not None
+        z = tm.cumulative_cost(traj)
+        H = tm.horizon
+        assert z[H] == round(verify(inst, sched, cost).cost * scale)
+        rows = tm.potential_cuts()
+        assert len(rows) == 4  # both duals were found
+        for t, (tiles, _r, carrying) in enumerate(traj.states):
+            for side, coef, const, carry in rows:
+                lhs = sum(coef[v] for v in tiles) + const + carry * carrying
+                rhs = z[H] - z[t] if side == "rest" else z[t]
+                assert lhs <= rhs, (inst.name, t, side)
+                checked += 1
+        mt = timeexp.chain_matching(inst, cost) * scale
+        coef, const = tm.dual_t
+        assert sum(coef[v] for v in tm.start) + const == round(mt)
+        tight += 1
+    assert checked > 2000 and tight > 50
