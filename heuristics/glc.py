@@ -55,10 +55,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from heuristics.builder import Builder, PlanError, bfs_distances
+from heuristics.grid_kernels import Occupancy
 from heuristics.local import (
     CellArray,
     RemovableOracle,
-    carry_len,
     cut_tiles,
     field_box,
     free_field,
@@ -156,6 +156,7 @@ class GLCPlanner:
             raise ValueError("removal must be 'oracle' or 'tarjan'")
         self.oracle = (RemovableOracle(b.tiles) if removal == "oracle"
                        else None)
+        self.occ = Occupancy(b.tiles)  # compiled carry-cost tie-break
 
     # ------------------------------------------------------------ state
     def done(self) -> bool:
@@ -211,7 +212,7 @@ class GLCPlanner:
         best = pairs[0]
         for t, g in pairs:
             limit = None if best_cc is None else best_cc - 1
-            cc = carry_len(self.b.tiles, t, g, limit)
+            cc = self.occ.carry_len(t, g, limit)
             if cc is not None and (best_cc is None or cc < best_cc):
                 best_cc, best = cc, (t, g)
         return best
@@ -236,7 +237,7 @@ class GLCPlanner:
             raise Stuck("no_removable_tile", "no removable tile besides s*")
         pairs = _pairs_min_d(sorted(rem, key=yx), [p])
         t, _ = self._choose(pairs)
-        transfer(b, t, p, self.oracle)
+        self._transfer(t, p)
         self.transfers += 1
         self.bridge_transfers += 1
 
@@ -275,7 +276,7 @@ class GLCPlanner:
             dt = np.abs(ga - np.asarray(t)).sum(axis=1)
             pairs.extend((t, gs[j]) for j in np.nonzero(dt == level)[0])
         t, g = self._choose(pairs)
-        transfer(b, t, g, self.oracle)
+        self._transfer(t, g)
         rest.remove(t)
         self.transfers += 1
         # K grows by g and every overlap component that g now touches.
@@ -295,6 +296,9 @@ class GLCPlanner:
                             queue.append(nb)
                     else:
                         self.N.add(nb)
+
+    def _transfer(self, t: Cell, g: Cell) -> None:
+        transfer(self.b, t, g, self.oracle, self.occ)
 
     def _removal_test(self) -> Callable[[Cell], bool]:
         """Exact removability for this step: the oracle, or one Tarjan

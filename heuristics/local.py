@@ -35,6 +35,7 @@ from instances.schedule import DROPOFF, PICKUP, Op
 
 if TYPE_CHECKING:
     from heuristics.builder import Builder
+    from heuristics.grid_kernels import Occupancy
 
 INF = float("inf")
 
@@ -363,7 +364,8 @@ def cut_tiles(cells: set[Cell] | frozenset[Cell]) -> set[Cell]:
     return cut
 
 
-def walk_next_to(b: Builder, c: Cell) -> None:
+def walk_next_to(b: Builder, c: Cell, occ: Occupancy | None = None
+                 ) -> None:
     """Walk ``b``'s robot over its tiles to a tile next to ``c`` (never
     onto ``c``), along a shortest walk found by A* with the consistent
     heuristic ``max(d(·, c) − 1, 0)`` (ties: deeper nodes first). Same
@@ -378,6 +380,13 @@ def walk_next_to(b: Builder, c: Cell) -> None:
                            (cx, cy - 1)) if nb in tiles}
     if not goals:
         raise PlanError(f"no tile next to {c}")
+    if occ is not None:  # the same A* compiled, on a mirror of b.tiles
+        walk = occ.walk(r, c)
+        if walk is None:
+            raise PlanError(f"no walk from {r} to a tile next to {c}")
+        for cell in walk:
+            b.move(cell)
+        return
     parent: dict[Cell, Cell | None] = {r: None}
     best = {r: 0}
     hr = abs(r[0] - cx) + abs(r[1] - cy) - 1
@@ -409,25 +418,30 @@ def walk_next_to(b: Builder, c: Cell) -> None:
 
 
 def transfer(b: Builder, u: Cell, v: Cell,
-             oracle: RemovableOracle | None = None) -> None:
+             oracle: RemovableOracle | None = None,
+             occ: Occupancy | None = None) -> None:
     """:meth:`Builder.transfer` with the faster :func:`walk_next_to`:
     step off ``u`` if needed (first tile neighbour in the order +x, +y,
     −x, −y), walk next to ``u``, pick it up, carry it next to ``v`` within
-    the remaining tiles and drop it at ``v``; ``oracle`` is told about
-    both changes."""
+    the remaining tiles and drop it at ``v``; ``oracle`` and the mirror
+    ``occ`` (whose compiled walks are then used) follow both changes."""
     if b.robot == u:
         off = [nb for nb in neighbours(u) if nb in b.tiles]
         if not off:
                 raise PlanError(f"robot stranded on {u}")
         b.move(off[0])
-    walk_next_to(b, u)
+    walk_next_to(b, u, occ)
     b.pickup(u)
     if oracle is not None:
         oracle.picked(u)
-    walk_next_to(b, v)
+    if occ is not None:
+        occ.remove(u)
+    walk_next_to(b, v, occ)
     b.dropoff(v)
     if oracle is not None:
         oracle.dropped(v)
+    if occ is not None:
+        occ.add(v)
 
 
 # ---------------------------------------------------------------- oracle
