@@ -51,11 +51,11 @@ import numpy as np
 
 from heuristics.builder import Builder, PlanError
 from heuristics.glc import GLCPlanner, Stuck, TimeUp, removable
+from heuristics.grid_kernels import Occupancy
 from heuristics.local import (
     IncrementalAssignment,
     RemovableOracle,
     Zobrist,
-    carry_len,
     field_box,
     free_field,
     schedule_stats,
@@ -161,6 +161,7 @@ def mwpm(instance: Instance, *, cost: CostModel,
     row_of: dict[Cell, int] = {c: i for i, c in enumerate(out_cells)}
     row_cell = np.asarray(out_cells, dtype=np.int64).reshape(-1, 2)
     oracle = RemovableOracle(b.tiles) if removal == "oracle" else None
+    occ = Occupancy(b.tiles)  # compiled carry costs and walks
     col_of: dict[Cell, int] = {c: j for j, c in enumerate(in_cells)}
 
     # Empty cells next to C, with their number of tile neighbours.
@@ -205,7 +206,7 @@ def mwpm(instance: Instance, *, cost: CostModel,
         pick = best[0]
         for q in best:
             lim = None if best_cc is None else best_cc - 1
-            cc = carry_len(b.tiles, ell, q, lim)
+            cc = occ.carry_len(ell, q, lim)
             if cc is not None and (best_cc is None or cc < best_cc):
                 best_cc, pick = cc, q
         return pick, j
@@ -251,7 +252,7 @@ def mwpm(instance: Instance, *, cost: CostModel,
                 reason = "cycle" if looped else "no_progress"
                 break
             ell, q, h = chosen
-            transfer(b, ell, q, oracle)
+            transfer(b, ell, q, oracle, occ)
             transfers += 1
             seen.add(h)
             # Update the border counts (ℓ left, q arrived).
