@@ -68,8 +68,18 @@ class _Emitter:
     def add_if(self, expr, lit, big: int) -> None:
         self.m.add(expr == 0).only_enforce_if(lit)
 
-    def imply(self, lit, conds, redundant: bool) -> None:
-        self.m.add_bool_and([v if val else ~v for v, val in conds]
+    def exactly_one(self, lits: list) -> None:
+        self.m.add_exactly_one(lits)
+
+    def at_most_one(self, lits: list) -> None:
+        self.m.add_at_most_one(lits)
+
+    def imply(self, lit, conds) -> None:
+        if len(conds) == 1:
+            v, val, _needed = conds[0]
+            self.m.add_implication(lit, v if val else ~v)
+            return
+        self.m.add_bool_and([v if val else ~v for v, val, _n in conds]
                             ).only_enforce_if(lit)
 
 

@@ -51,10 +51,14 @@ class Emitter(Protocol):
     def add_if(self, expr, lit, big: int) -> None:
         """``expr == 0`` when ``lit`` is true (``|expr| ≤ big`` always)."""
 
-    def imply(self, lit, conds: list[tuple[Any, bool]],
-              redundant: bool) -> None:
-        """``lit`` ⇒ every ``var == value``; ``redundant``: the integer
-        model implies it anyway (for propagation only)."""
+    def exactly_one(self, lits: list) -> None: ...
+
+    def at_most_one(self, lits: list) -> None: ...
+
+    def imply(self, lit, conds: list[tuple[Any, bool, bool]]) -> None:
+        """``lit`` ⇒ every ``var == value`` of ``(var, value, needed)``;
+        ``needed`` false: the linear frames imply it anyway (for
+        propagation only)."""
 
 
 @dataclass
@@ -151,14 +155,14 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
     # Invariants: one robot cell, on a tile; n tiles with the carried one.
     for t in range(H + 1):
         check_deadline(deadline)
-        em.add(lsum(r[i, t] for i in range(V)) == 1)
+        em.exactly_one([r[i, t] for i in range(V)])
         for i in range(V):
-            em.add(r[i, t] <= x[i, t])
+            em.imply(r[i, t], [(x[i, t], True, True)])
         em.add(lsum(x[i, t] for i in range(V)) + c[t] == n)
     for t in range(H):
         check_deadline(deadline)
         mvs, pks, dps = (acts(k, t, all_arcs) for k in (MV, PK, DP))
-        em.add(lsum([*mvs, *pks, *dps, nop[t]]) == 1)
+        em.exactly_one([*mvs, *pks, *dps, nop[t]])
         # an action at u needs the robot on u
         for i in range(V):
             here = [*acts(MV, t, tm.out_arcs[i]),
@@ -172,19 +176,21 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
                 continue
             u, w = arcs[a]
             if kind == MV:
-                em.imply(lit, [(x[w, t], True)], redundant=False)
-                em.imply(lit, [(r[u, t], True), (r[w, t + 1], True)],
-                         redundant=True)
+                em.imply(lit, [(r[u, t], True, False),
+                               (r[w, t + 1], True, False),
+                               (x[w, t], True, True)])
             elif kind == PK:
-                em.imply(lit, [(r[u, t], True), (r[u, t + 1], True),
-                               (x[w, t], True), (x[w, t + 1], False),
-                               (c[t], False), (c[t + 1], True)],
-                         redundant=True)
+                em.imply(lit, [(r[u, t], True, False),
+                               (r[u, t + 1], True, False),
+                               (x[w, t], True, False),
+                               (x[w, t + 1], False, False),
+                               (c[t], False, False), (c[t + 1], True, False)])
             else:
-                em.imply(lit, [(r[u, t], True), (r[u, t + 1], True),
-                               (x[w, t], False), (x[w, t + 1], True),
-                               (c[t], True), (c[t + 1], False)],
-                         redundant=True)
+                em.imply(lit, [(r[u, t], True, False),
+                               (r[u, t + 1], True, False),
+                               (x[w, t], False, False),
+                               (x[w, t + 1], True, False),
+                               (c[t], True, False), (c[t + 1], False, False)])
         # frames: x changes only by pk/dp at v, r only by mv, c by pk/dp
         for i in range(V):
             em.add(x[i, t + 1] - x[i, t]
@@ -196,9 +202,9 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
         em.add(c[t + 1] - c[t] == lsum(pks) - lsum(dps))
         # dominance: nop suffix, no move right before a nop
         if t + 1 < H:
-            em.add(nop[t] <= nop[t + 1])
+            em.imply(nop[t], [(nop[t + 1], True, True)])
             if mvs:
-                em.add(lsum(mvs) + nop[t + 1] <= 1)
+                em.at_most_one([*mvs, nop[t + 1]])
         if pks:
             pa = em.bool(f"pkany{t}")
             em.add(pa == lsum(pks))
@@ -209,7 +215,7 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
             l1 = act.get((k1, a1, t))
             l2 = act.get((k2, a2, t + 1))
             if l1 is not None and l2 is not None:
-                em.add(l1 + l2 <= 1)
+                em.at_most_one([l1, l2])
     # Connectivity after pickups: flow at state t+1 rooted at the robot.
     cap = n - 1
     for t, pa in F.pkany.items():

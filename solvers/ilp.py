@@ -76,11 +76,16 @@ class _Emitter:
         self.P += expr <= big * (1 - lit)
         self.P += expr >= -big * (1 - lit)
 
-    def imply(self, lit, conds, redundant: bool) -> None:
-        if redundant:
-            return
-        for v, val in conds:
-            self.P += (lit <= v) if val else (lit <= 1 - v)
+    def exactly_one(self, lits: list) -> None:
+        self.P += self.pulp.lpSum(lits) == 1
+
+    def at_most_one(self, lits: list) -> None:
+        self.P += self.pulp.lpSum(lits) <= 1
+
+    def imply(self, lit, conds) -> None:
+        for v, val, needed in conds:
+            if needed:
+                self.P += (lit <= v) if val else (lit <= 1 - v)
 
 
 class IlpModel:
