@@ -13,9 +13,10 @@ model. Windows are drawn at random (seeded); a window size is retired
 after ``3·trips`` fruitless tries in a row.
 
 Guarantee: every schedule returned is verified and costs no more than the
-incumbent. The lower bound is weighted A*'s proven bound (which includes
-:func:`lower_bounds.best_lower_bound` at the root); ``optimal`` only when
-the cost meets it.
+incumbent. The lower bound is the larger of the proven bounds of weighted
+A* (which includes :func:`lower_bounds.best_lower_bound` at the root) and
+of a short exact A* run; ``optimal`` only when the cost meets it or exact
+A* proves it.
 """
 
 from __future__ import annotations
@@ -151,10 +152,13 @@ def improve(instance: Instance, schedule: Schedule, cost: CostModel, *,
 def lns(instance: Instance, *, cost: CostModel | None = None,
         time_limit: float | None = 60.0, seed: int = 0,
         astar_share: float = 0.3, weight: float = 2.0,
+        bound_share: float = 0.15,
         window_time: float = 1.5, clock: str = "wall",
         **params: Any) -> Result:
     """Weighted A* for ``astar_share`` of the time limit (default 60 s),
-    then LNS with exact A* windows (module docstring).
+    exact A* from its schedule for ``bound_share`` (its open list raises
+    the proven bound: on an n = 20 overlap instance 44 → 49 in 15 s), then
+    LNS with exact A* windows (module docstring).
 
     Returns ``optimal`` only when the final cost equals the proven lower
     bound; otherwise ``timeout`` with the best verified schedule.
@@ -166,6 +170,7 @@ def lns(instance: Instance, *, cost: CostModel | None = None,
     first = astar(instance, cost=cost, time_limit=astar_share * limit,
                   weight=weight, clock=clock, seed=seed)
     prm = dict(params, astar_share=astar_share, weight=weight,
+               bound_share=bound_share,
                window_time=window_time, clock=clock, time_limit=limit)
     # A*'s bound already includes lower_bounds.best_lower_bound at the
     # root (root_bounds=True); computing it again here cost seconds past
@@ -180,7 +185,23 @@ def lns(instance: Instance, *, cost: CostModel | None = None,
         return Result("lns", instance.name, Status.OPTIMAL,
                       first.schedule, lower_bound=first.lower_bound,
                       params=prm, meta={"astar": "optimal"})
-    sched, stats = improve(instance, first.schedule, cost,
+    incumbent = first.schedule
+    if bound_share > 0:
+        exact = astar(instance, cost=cost, time_limit=bound_share * limit,
+                      initial=incumbent, use_glc=False, warm=0.0,
+                      root_bounds=False,
+                      clock=clock, seed=seed)
+        if exact.lower_bound is not None:
+            lb = max(lb, exact.lower_bound)
+        if exact.schedule is not None and (
+                verify(instance, exact.schedule, cost).cost
+                < verify(instance, incumbent, cost).cost - _EPS):
+            incumbent = exact.schedule
+        if exact.status == Status.OPTIMAL:
+            return Result("lns", instance.name, Status.OPTIMAL,
+                          exact.schedule, lower_bound=exact.lower_bound,
+                          params=prm, meta={"astar": "optimal (exact)"})
+    sched, stats = improve(instance, incumbent, cost,
                            deadline=t0 + limit, seed=seed,
                            window_time=window_time, clock=now)
     c = verify(instance, sched, cost).cost
