@@ -216,11 +216,12 @@ def _bfs(grid: _Grid, src: int, mask: int) -> dict[int, int]:
     """Walking distances from ``src`` over the tiles of ``mask``."""
     dist = {src: 0}
     queue = deque((src,))
+    nb = grid.nb
     nbrs = grid.nbrs
     while queue:
         c = queue.popleft()
         d = dist[c] + 1
-        for x in nbrs(c):
+        for x in nb[c] or nbrs(c):
             if (mask >> x) & 1 and x not in dist:
                 dist[x] = d
                 queue.append(x)
@@ -468,7 +469,6 @@ class _Search:
         cells = grid.cells
         blocked = grid.blocked
         T = self.T
-        L = self.L
         mget = self.mcache.get
         allowed = self.is_allowed
         tiles = _bits(mask)
@@ -484,10 +484,15 @@ class _Search:
                     front[q] = [u]
                 else:
                     lst.append(u)
-        fr = [(q, us, cells[q], (T >> q) & 1) for q, us in front.items()
-              if allowed(q)]
         cnt = self.count(mask)
         pk, dp = self.pk, self.dp
+        # per drop cell: index, tiles next to it, coordinates, its bit and
+        # the change of the count bound when it is filled
+        fr = [(q, us, cells[q], 1 << q, -dp if (T >> q) & 1 else pk)
+              for q, us in front.items() if allowed(q)]
+        xs = [cells[u][0] for u in tiles]
+        ys = [cells[u][1] for u in tiles]
+        Lt = self.L.upto(max(xs) - min(xs) + max(ys) - min(ys) + 2)
         st = []
         for p in tiles:
             cp = mask ^ (1 << p)
@@ -506,15 +511,14 @@ class _Search:
             cnt_p = cnt + (dp if (T >> p) & 1 else -pk)
             out = []
             hmin = math.inf
-            pb = 1 << p
-            for q, us, (qx, qy), qt in fr:
+            for q, us, (qx, qy), qb, dq in fr:
                 if p in us:
                     us = [u for u in us if u != p]
                     if not us:
                         continue
-                m2 = cp | (1 << q)
-                hq = Mc - L(abs(px - qx) + abs(py - qy))
-                c2 = cnt_p - dp if qt else cnt_p + pk
+                m2 = cp | qb
+                hq = Mc - Lt[abs(px - qx) + abs(py - qy)]
+                c2 = cnt_p + dq
                 if c2 > hq:
                     hq = c2
                 hm = mget(m2)
@@ -528,7 +532,6 @@ class _Search:
                 hq = max(Mc, cnt)
                 hmin = min(hmin, hq)
                 out.append((p, mask, hq, us))
-            del pb
             st.append((p, alist, out, hmin))
         sc = self.scache
         if len(sc) >= self.scache_size:
