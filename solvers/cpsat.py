@@ -1,9 +1,10 @@
 """``cpsat``: the time-indexed exact model on OR-Tools CP-SAT.
 
 ALGORITHMS.md §7.2. The model data (region, arcs, horizon, fixings,
-dominance rules, weights) comes from :mod:`solvers.timeexp`; this module
-only writes it as CP-SAT constraints. Variables, for states t = 0..H and
-steps t < H:
+dominance rules, weights, cuts) comes from :mod:`solvers.timeexp`, the
+constraint blocks from :mod:`solvers.formulation` (shared with ``ilp``);
+this module only says how CP-SAT writes them. Variables, for states
+t = 0..H and steps t < H:
 
 - ``x[v,t]`` tile at v, ``r[v,t]`` robot at v, ``c[t]`` carrying;
 - one action per step: ``mv[a,t]`` / ``pk[a,t]`` / ``dp[a,t]`` over grid

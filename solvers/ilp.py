@@ -1,8 +1,9 @@
 """``ilp``: the time-indexed exact model as a MILP (PuLP + HiGHS).
 
-ALGORITHMS.md §7.3: the same :class:`~solvers.timeexp.TimeModel` as
-``cpsat``, with every implication written as a linear inequality and the
-conditional flow conservation relaxed by big-M = n when no pickup happens.
+ALGORITHMS.md §7.3: the same :class:`~solvers.timeexp.TimeModel` and the
+same blocks (:mod:`solvers.formulation`) as ``cpsat``, with implications
+written as linear inequalities and the conditional flow conservation
+relaxed by big-M = n when no pickup happens.
 Solved by ``pulp.HiGHS`` (highspy) with ``gapRel = 0``; the incumbent is
 passed to HiGHS as a start solution.
 
