@@ -2,9 +2,11 @@
 
 :class:`Occupancy` mirrors a tile set as a 2-D array over a bounding box
 that grows on demand; :meth:`Occupancy.carry_len` equals
-:func:`heuristics.local.carry_len` (tested on random shapes) by a
-breadth-first search in compiled code, which is what makes GLC's
-carry-cost tie-break affordable on thousands of tiles.
+:func:`heuristics.local.carry_len` (a compiled breadth-first search) and
+:meth:`Occupancy.walk` is the walk of :func:`heuristics.local.walk_next_to`
+(the same A*, compiled); both are tested against those references on
+random shapes. They make GLC and MWPMexpand affordable on thousands of
+tiles.
 """
 
 from __future__ import annotations

@@ -266,7 +266,6 @@ class _Search:
         self.clock = time.perf_counter
         self.use_region = use_region
         self.L = TripMetric(cost)
-        self.Lt = self.L.upto(512)
         self.grid = _Grid(frozenset(instance.obstacles))
         g = self.grid
         self.S = g.mask(instance.start)

@@ -18,8 +18,6 @@ Python: slower, same values.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 try:
@@ -228,17 +226,6 @@ def moment(tm: float, X: int, Y: int, rxlo: int, rxhi: int, rylo: int,
     b = _grid_min(tm, X, Y, rxlo, rxhi, rylo, ryhi, False, True,
                   n_out, n_in, c, pk, dp, ml, me, trav)
     return max(a, b)
-
-
-def warm_up() -> None:
-    """Compile (or load from the cache) every kernel once."""
-    o = np.zeros((3, 2), dtype=np.int64)
-    i = np.ones((3, 2), dtype=np.int64)
-    matching(o, i, 2.0, 1.0)
-    far_moves(o, 0, 0)
-    travel(o, 0, 0, 0, 1, 0, 1)
-    moment(3.0, 2, 1, 0, 1, 0, 1, 1, 1, 0, 1.0, 1.0, 1.0, 1.0, 1, 1000)
-    assert math.isfinite(trip_L(3, 2.0, 1.0))
 
 
 @njit(cache=True)

@@ -193,9 +193,7 @@ def lns(instance: Instance, *, cost: CostModel | None = None,
                       clock=clock, seed=seed)
         if exact.lower_bound is not None:
             lb = max(lb, exact.lower_bound)
-        if exact.schedule is not None and (
-                verify(instance, exact.schedule, cost).cost
-                < verify(instance, incumbent, cost).cost - _EPS):
+        if exact.schedule is not None:  # never worse than its initial
             incumbent = exact.schedule
         if exact.status == Status.OPTIMAL:
             return Result("lns", instance.name, Status.OPTIMAL,

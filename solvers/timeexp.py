@@ -496,16 +496,13 @@ def _kr_potentials(tm: TimeModel):
         if res.status != 0:
             out.append(None)
             continue
-        if not far_rows:
-            far = [min(0, round(v)) for v in res.x[n:]]
-            coef = tuple(max(0, int(min(metric(manhattan(c, t)) - b
-                                        for t, b in zip(T, far, strict=True))))
-                         for c in tm.cells)
-        else:
-            far = [min(0, round(v)) for v in res.x[:n]]
-            coef = tuple(max(0, int(min(metric(manhattan(s, c)) - b
-                                        for s, b in zip(S, far, strict=True))))
-                         for c in tm.cells)
+        # the far side's duals (rounded to integers, clipped to <= 0) and
+        # every cell's potential against them (c' is symmetric)
+        cells, vals = (S, res.x[:n]) if far_rows else (T, res.x[n:])
+        far = [min(0, round(v)) for v in vals]
+        coef = tuple(max(0, int(min(metric(manhattan(c, f)) - b
+                                    for f, b in zip(cells, far, strict=True))))
+                     for c in tm.cells)
         out.append((coef, int(sum(far))))
     return out[0], out[1]
 
