@@ -84,12 +84,19 @@ def improve(instance: Instance, schedule: Schedule, cost: CostModel, *,
             sizes: tuple[int, ...] = (2, 3, 4, 6),
             window_time: float = 1.5,
             clock: Callable[[], float] = time.perf_counter,
-            max_windows: int | None = None
+            max_windows: int | None = None,
+            grow: tuple[int, ...] = (8, 10, 12)
             ) -> tuple[Schedule, dict[str, Any]]:
     """LNS from ``schedule`` until ``deadline`` (on ``clock``) or after
     ``max_windows`` window solves: the best verified schedule found and
-    counters."""
+    counters.
+
+    When every window size is retired, the next size of ``grow`` joins
+    (with twice the window time per size step), so the time left goes to
+    larger neighbourhoods instead of ending the search early."""
     rng = random.Random(seed)
+    sizes = tuple(sizes)
+    pending = [g for g in grow if g > max(sizes, default=0)]
     best = schedule.trimmed()
     best_cost = verify(instance, best, cost).cost
     stats: dict[str, Any] = {"windows": 0, "improved": 0,
@@ -103,6 +110,13 @@ def improve(instance: Instance, schedule: Schedule, cost: CostModel, *,
         bounds = boundaries(instance, ops)
         trips = len(bounds) - 1
         live = [w for w in sizes if w <= trips and fails[w] < 3 * trips]
+        while not live and pending and pending[0] <= trips:
+            g = pending.pop(0)
+            sizes += (g,)
+            fails[g] = 0
+            window_time *= 2
+            live = [g]
+            stats["grown"] = g
         if not live:
             break
         w = rng.choice(live)

@@ -62,3 +62,23 @@ def test_boundaries_are_the_trip_states() -> None:
     assert bounds[0][1] == inst.start and bounds[-1][1] == inst.target
     for idx, _tiles, _r in bounds[1:]:
         assert ops[idx - 1].kind == "dropoff"
+
+
+def test_improve_grows_the_window_when_every_size_is_retired() -> None:
+    """From an optimal schedule nothing improves: size 2 retires after
+    3·trips fruitless windows, then size 3 joins (``grow``) and retires
+    too; the schedule stays optimal and verified."""
+    rng = random.Random(64)
+    cost = CostModel.unit()
+    inst = random_instance(5, rng, "separated")
+    opt = solve(inst, "astar", cost=cost)
+    assert opt.status == Status.OPTIMAL
+    trips = len(boundaries(inst, list(opt.schedule.operations))) - 1
+    assert trips >= 3
+    sched, stats = improve(inst, opt.schedule, cost,
+                           deadline=time.perf_counter() + 300, seed=2,
+                           sizes=(2,), grow=(3,), window_time=30.0)
+    assert stats.get("grown") == 3
+    assert stats["windows"] >= 3 * trips
+    v = verify(inst, sched, cost)
+    assert v.ok and abs(v.cost - opt.cost) < 1e-9
