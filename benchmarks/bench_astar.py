@@ -51,8 +51,12 @@ def instances(n: int, count: int, seed: int) -> list[Instance]:
 
 
 def _moment(args: argparse.Namespace) -> dict:
-    """``--moment``/``--no-moment`` when given, else the solver default."""
-    return {} if args.moment is None else {"moment": args.moment}
+    """``--moment``/``--no-moment`` when given, else the solver default;
+    also ``--engine``."""
+    out = {"engine": args.engine}
+    if args.moment is not None:
+        out["moment"] = args.moment
+    return out
 
 
 def _fmt(x: float | None, nd: int = 1) -> str:
@@ -79,8 +83,8 @@ def frontier(args: argparse.Namespace) -> None:
             if args.verbose:
                 print(f"  n={n} {inst.name} {res.status} cost={res.cost} "
                       f"lb={res.lower_bound} cpu={cpu:.1f} "
-                      f"wall={wall:.1f} exp={res.meta.get('expanded')}",
-                      flush=True)
+                      f"wall={wall:.1f} exp={res.meta.get('expanded')} "
+                      f"engine={res.meta.get('engine')}", flush=True)
         ok = [r for r in rows if r[1].status.value == "optimal"]
         fam = {k: sum(1 for r in ok if r[0] == k) for k in KINDS}
         tot = {k: sum(1 for r in rows if r[0] == k) for k in KINDS}
@@ -143,7 +147,8 @@ def anytime(args: argparse.Namespace) -> None:
             else:
                 res = solve(inst, "astar", time_limit=args.anytime_limit,
                             weight=args.weight, decay=args.decay,
-                            clock=args.clock, max_states=args.max_states)
+                            clock=args.clock, max_states=args.max_states,
+                            engine=args.engine)
             ratio = (res.cost / res.lower_bound
                      if res.cost and res.lower_bound else None)
             if ratio is not None:
@@ -179,6 +184,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--moment", action=argparse.BooleanOptionalAction,
                     default=None, help="the A* moment term (default: "
                     "the solver's default)")
+    ap.add_argument("--engine", choices=["auto", "compiled", "python"],
+                    default="auto", help="A* search engine (solvers."
+                    "astar_core when it fits, or the Python reference)")
     ap.add_argument("--anytime-algorithm", choices=["astar", "lns"],
                     default="astar")
     ap.add_argument("--decay", type=float, default=0.5)

@@ -96,16 +96,29 @@ Incumbents: the cheaper of ``initial`` and GLC's schedule; with
 ``warm = 10 %`` of the limit first and its schedule seeds the exact run.
 
 Measured (``benchmarks/bench_astar.py``, 60 s CPU per instance, 20
-instances per n): every instance up to n = 8 proven (median 6.7 s); at
-n = 10 all overlap and most separated instances, no two-bisector one.
+instances per n). Python engine: every instance up to n = 8 proven
+(median 6.7 s); at n = 10 all overlap and most separated instances, no
+two-bisector one. Compiled engine: n = 8 20/20 (median 0.6 s, max
+5.5 s), n = 10 20/20 (median 8.7 s, max 48 s), n = 12 6/20 (the overlap
+ones; the others stop at 4 M states or 60 s with UB/LB 1.32 on average;
+with 12 M states 1 of the 7 separated ones more). At n ≥ 12 the moment
+kernel (40–50 µs per call at n = 12) takes most of the time.
 The heuristic ignores the empty walks back between trips, the dominant
 part of OPT − h on separated and two-bisector instances, so the search
 is exponential in that gap.
 
-Encoding: cells get indices on demand; ``C`` is an int bitmask, a state
-key is ``C << 12 | r``. The robot-independent part of an expansion (cut
-tiles, loaded BFS tables, drop frontier, key bounds) is cached per mask
-(LRU of 4000 masks), ``M`` per mask without limit (cleared above 3 M).
+Engines: ``engine="auto"`` runs the same search compiled with numba
+(:mod:`solvers.astar_core`: fixed cell universe from the proven region,
+hashed mask and state tables, array heap; 10–18× the expansions per
+second) whenever a finite upper bound is known before the search, and
+this module's :class:`_Search` (the reference, ``engine="python"``)
+otherwise; ``meta["engine"]`` says which one ran.
+
+Encoding (Python engine): cells get indices on demand; ``C`` is an int
+bitmask, a state key is ``C << 12 | r``. The robot-independent part of
+an expansion (cut tiles, loaded BFS tables, drop frontier, key bounds)
+is cached per mask (LRU of 4000 masks), ``M`` per mask without limit
+(cleared above 3 M).
 """
 
 from __future__ import annotations
@@ -452,6 +465,7 @@ class _Search:
                     if m2 == T:
                         self.new_incumbent(k2, g2, heap)
                         thresh = self.UB - _EPS
+                        w = self.w  # the decayed weight keys the rest
                         continue
                     push(heap, (g2 + w * hq, -g2, k2, 0))
 
@@ -695,6 +709,48 @@ def _setup(s: _Search, sched: Schedule | None, sched_cost: float,
         s.UB, s.UB_has_sched = float(upper), False
 
 
+ENGINES = ("auto", "compiled", "python")
+
+
+def _new_search(engine: str, instance: Instance, cost: CostModel,
+                weight: float, decay: float, max_states: int,
+                deadline: float | None, region: bool, moment: bool,
+                clock: Any, extra: float, sched: Schedule | None,
+                sched_cost: float, upper: float | None) -> tuple[Any, str]:
+    """A search with its incumbent set: the compiled core
+    (:class:`solvers.astar_core.CoreSearch`) unless ``engine`` is
+    ``"python"`` or the instance does not fit it (then :class:`_Search`,
+    the reference); also the reason of a fallback."""
+    why = ""
+    if engine != "python":
+        from solvers.astar_core import CoreSearch
+
+        cs = CoreSearch(instance, cost, weight, decay, max_states, deadline,
+                        region, moment)
+        cs.clock = clock
+        cs.extra_root = extra
+        _setup(cs, sched, sched_cost, upper)  # type: ignore[arg-type]
+        if cs.prepare():
+            return cs, ""
+        why = cs.fit_reason
+    s = _Search(instance, cost, weight, decay, max_states, deadline,
+                region, moment)
+    s.clock = clock
+    s.extra_root = extra
+    _setup(s, sched, sched_cost, upper)
+    return s, why
+
+
+def _engine_meta(s: Any) -> dict[str, Any]:
+    """Engine name, states and cells of either engine (and the pop
+    counters of the compiled one)."""
+    if isinstance(s, _Search):
+        return {"engine": "python", "states": len(s.info),
+                "cells": len(s.grid.cells)}
+    return {"engine": "compiled", "states": s.n_states,
+            "cells": s.n_cells, "pops": s.pops, "rekeyed": s.rekeyed}
+
+
 def _safe_run(s: _Search) -> tuple[bool, float]:
     try:
         return s.run()
@@ -725,7 +781,8 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
           decay: float = 0.5, use_glc: bool = True, region: bool = True,
           clock: str = "wall", root_bounds: bool = True,
           warm: float = 0.1, warm_weight: float = 2.0,
-          moment: bool = True, **params: Any) -> Result:
+          moment: bool = True, engine: str = "auto",
+          **params: Any) -> Result:
     """Exact (``weight = 1``) or bounded-suboptimal A* scheduler.
 
     Parameters
@@ -769,6 +826,12 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     clock : str
         ``"wall"`` (default) or ``"process"``: which clock ``time_limit``
         counts (process time makes benchmarks fair on a shared CPU).
+    engine : str
+        ``"auto"`` / ``"compiled"``: the numba core
+        (:mod:`solvers.astar_core`) when numba is available and a finite
+        upper bound gives a proven region it supports, else the Python
+        search; ``"python"`` forces the reference. ``meta["engine"]``
+        records which one ran (the exact run's).
 
     Returns
     -------
@@ -781,7 +844,9 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     cost = cost or CostModel.unit()
     t0, p0 = time.perf_counter(), time.process_time()
     prm = dict(params, weight=weight, max_states=max_states, region=region,
-               clock=clock, warm=warm, moment=moment)
+               clock=clock, warm=warm, moment=moment, engine=engine)
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}")
     name = instance.name
     if instance.start == instance.target:
         return Result("astar", name, Status.OPTIMAL,
@@ -802,15 +867,15 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         seed_cost = verify(instance, seed_sched, cost).cost
     warm_cost = None
     wproved = False
+    why = ""
     if (weight == 1 and warm > 0 and time_limit is not None
             and time_limit > 0):
         # Warm start: a short weighted run for a better incumbent (which
         # also tightens the proven region and the f >= UB pruning).
-        ws = _Search(instance, cost, warm_weight, 1.0, max_states,
-                     now() + warm * time_limit, region, moment)
-        ws.clock = now
-        ws.extra_root = extra
-        _setup(ws, seed_sched, seed_cost, upper)
+        ws, _why = _new_search(engine, instance, cost, warm_weight, 1.0,
+                               max_states, now() + warm * time_limit,
+                               region, moment, now, extra, seed_sched,
+                               seed_cost, upper)
         wproved, _ = _safe_run(ws)
         if ws.inc_key is not None:
             wsched = ws.schedule_of(ws.inc_key)
@@ -825,27 +890,27 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         s, (proved, lb) = ws, (True, ws.UB)
     else:
         ws = None  # free the warm run's tables before the exact run
-        s = _Search(instance, cost, weight, decay, max_states, deadline,
-                    region, moment)
-        s.clock = now
-        s.extra_root = extra
-        _setup(s, seed_sched, seed_cost, upper)
+        s, why = _new_search(engine, instance, cost, weight, decay,
+                             max_states, deadline, region, moment, now,
+                             extra, seed_sched, seed_cost, upper)
         proved, lb = _safe_run(s)
     sched = s.inc_sched  # the seed schedule, if any
     if s.inc_key is not None:
         sched = s.schedule_of(s.inc_key)
     meta: dict[str, Any] = {
+        **_engine_meta(s),
         "expanded": s.expanded, "generated": s.generated,
-        "states": len(s.info), "reopened": s.reopened,
-        "dominated": s.dominated,
+        "reopened": s.reopened, "dominated": s.dominated,
         "root_bound": getattr(s, "root_bound", None),
-        "cells": len(s.grid.cells), "final_weight": s.w,
+        "final_weight": s.w,
         "seed_source": seed_src or None,
         "seed_cost": None if seed_cost == math.inf else seed_cost,
         "warm_cost": warm_cost,
         "region_slack": (None if s.region_slack == math.inf
                          else s.region_slack),
     }
+    if why:
+        meta["engine_fallback"] = why
     if proved:
         if sched is not None and (s.UB_has_sched or s.inc_key is not None):
             return Result("astar", name, Status.OPTIMAL, sched,
