@@ -5,8 +5,12 @@ For n in ``--sizes`` it draws ``--count`` seeded random instances
 ``ilp`` one after the other (never in parallel) through
 :func:`solvers.registry.solve` with ``--time-limit`` seconds each, and
 prints per model and n: the share proven optimal, the median wall time
-(a timeout counts as its wall time), the median optimum, and whether the
-two models agree wherever both proved optimality.
+(a timeout counts as its wall time), the median optimum, how the optima
+were proved (``inf``: the strict-improvement model is infeasible, ``opt``:
+a model optimum, ``lb``: the cost meets the lower bound, ``sb``: the
+solver's bound meets the incumbent), the machine load, and whether the
+two models agree wherever both proved optimality. ``--bounds chain``
+keeps ``lower_bounds.best_lower_bound`` out (models prove more alone).
 
 Usage::
 
@@ -19,6 +23,7 @@ The full protocol of the issue is ``--count 20 --time-limit 60``.
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import statistics
 import sys
@@ -33,6 +38,19 @@ from solvers.registry import solve
 from tests.shapes import random_instance
 
 
+def _proof_kind(proof: str) -> str:
+    """Short name of ``meta["proof"]`` (see the module docstring)."""
+    if proof.startswith("no plan of cost"):
+        return "inf"
+    if proof.startswith("model optimum"):
+        return "opt"
+    if proof.startswith("cost meets"):
+        return "lb"
+    if proof.startswith("solver bound"):
+        return "sb"
+    return "other"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[4, 5, 6])
@@ -40,14 +58,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--time-limit", type=float, default=30.0)
     ap.add_argument("--models", nargs="+", default=["cpsat", "ilp"])
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--bounds", default="best",
+                    choices=["best", "chain", "none"])
     ap.add_argument("--verbose", action="store_true")
     args = ap.parse_args(argv)
     cost = CostModel.unit()
     print(f"# exact models, unit cost, limit {args.time_limit:g} s, "
-          f"{args.count} instances per n, seed {args.seed}, 1 worker")
+          f"{args.count} instances per n, seed {args.seed}, 1 worker, "
+          f"bounds {args.bounds}, load {os.getloadavg()[0]:.2f}")
     print(f"{'model':6} {'n':>2} {'proven':>7} {'median_s':>9} "
           f"{'max_s':>7} {'median_opt':>10} {'median_cells':>12} "
-          f"{'median_H':>8}")
+          f"{'median_H':>8} {'load':>5}  proofs")
     agree = True
     for n in args.sizes:
         rng = random.Random(args.seed * 1000 + n)
@@ -59,12 +80,13 @@ def main(argv: list[str] | None = None) -> int:
         optima: dict[str, list[float | None]] = {}
         for model in args.models:
             times, opts, cells, hs = [], [], [], []
+            proofs: dict[str, int] = {}
             proven = 0
             optima[model] = []
             for k, inst in enumerate(insts):
                 t0 = time.perf_counter()
                 res = solve(inst, model, cost=cost,
-                            time_limit=args.time_limit)
+                            time_limit=args.time_limit, bounds=args.bounds)
                 dt = time.perf_counter() - t0
                 times.append(dt)
                 ok = res.status == Status.OPTIMAL
@@ -72,6 +94,8 @@ def main(argv: list[str] | None = None) -> int:
                 optima[model].append(res.cost if ok else None)
                 if ok:
                     opts.append(res.cost)
+                    kind = _proof_kind(res.meta.get("proof", ""))
+                    proofs[kind] = proofs.get(kind, 0) + 1
                 rounds = res.meta.get("rounds") or [{}]
                 cells.append(rounds[-1].get("cells", 0))
                 hs.append(rounds[-1].get("horizon", 0))
@@ -82,7 +106,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{model:6} {n:>2} {proven:>3}/{len(insts):<3} "
                   f"{statistics.median(times):>9.2f} {max(times):>7.2f} "
                   f"{med_opt:>10g} {statistics.median(cells):>12g} "
-                  f"{statistics.median(hs):>8g}", flush=True)
+                  f"{statistics.median(hs):>8g} "
+                  f"{os.getloadavg()[0]:>5.2f}  "
+                  + " ".join(f"{k}{v}" for k, v in sorted(proofs.items())),
+                  flush=True)
         if len(args.models) >= 2:
             a, b = (optima[m] for m in args.models[:2])
             for x, y in zip(a, b, strict=True):

@@ -16,7 +16,11 @@ t = 0..H and steps t < H:
 Guarantee: ``optimal`` only when CP-SAT proves the model optimum
 (``relative_gap_limit = 0``, absolute gap < 1 in integer units) *and* the
 model provably contains every plan of that cost (proven region and
-horizon, see :mod:`solvers.timeexp`), or the cost meets the lower bound.
+horizon, see :mod:`solvers.timeexp`), when CP-SAT proves INFEASIBLE the
+strict-improvement model (every plan cheaper than the verified incumbent
+lives in it), or when the cost meets the lower bound; ``meta["proof"]``
+names the argument. The incumbent comes from exact A* on a short budget
+(n ≤ 12), else heuristics; it is only an upper bound, never a proof.
 Otherwise ``timeout`` with the best verified incumbent (or none) and
 ``lower_bound = max(LB, ceil(best_objective_bound))`` when the model is
 exact for the incumbent's cost.
@@ -90,13 +94,14 @@ class CpsatModel:
     inspect it and ``export_model`` can write it)."""
 
     def __init__(self, tm: TimeModel, lb_scaled: int,
-                 cuts: bool = True, deadline: float | None = None):
+                 cuts: bool = True, deadline: float | None = None,
+                 cap: int | None = None):
         from ortools.sat.python import cp_model
 
         self.tm = tm
         self.model = cp_model.CpModel()
         self.form = build(tm, _Emitter(self.model), lb_scaled, cuts,
-                          deadline)
+                          deadline, cap)
         self.model.minimize(self.form.objective)
 
     def add_hint(self, traj: Trajectory) -> None:
@@ -112,13 +117,13 @@ class CpsatModel:
 def _backend(num_workers: int, seed: int, sat_params: dict[str, Any],
              log: bool, cuts: bool):
     def solve(tm: TimeModel, hint: Trajectory | None, lb_scaled: int,
-              time_left: float | None) -> Outcome:
+              time_left: float | None, cap: int | None = None) -> Outcome:
         from ortools.sat.python import cp_model
 
         t0 = time.perf_counter()
         deadline = None if time_left is None else t0 + time_left
         try:
-            cm = CpsatModel(tm, lb_scaled, cuts, deadline)
+            cm = CpsatModel(tm, lb_scaled, cuts, deadline, cap)
         except BuildTimeout:
             return Outcome("unknown", info={
                 "build_s": round(time.perf_counter() - t0, 3),
@@ -165,6 +170,7 @@ def cpsat(instance: Instance, *, cost: CostModel,
           initial: Schedule | None = None, horizon: int | None = None,
           num_workers: int = 1, region: str = "auto", margin: int = 1,
           max_rounds: int = 4, log: bool = False, cuts: bool = True,
+          strict: bool = True, bounds: str = "best",
           sat_params: dict[str, Any] | None = None,
           **params: Any) -> Result:
     """Solve ``instance`` exactly with the CP-SAT time-indexed model.
@@ -195,8 +201,17 @@ def cpsat(instance: Instance, *, cost: CostModel,
     max_rounds : int
         Model rebuilds allowed (a new optimum may need a larger region).
     cuts : bool
-        Add the potential cuts of ALGORITHMS.md §6 on the cumulative cost
-        (remaining cost ≥ Σ φ_T over the tiles, cost so far ≥ Σ φ_S).
+        Add the potential cuts of ALGORITHMS.md §6 on the cumulative *trip*
+        cost (pickups, drops, loaded moves: remaining ≥ Σ φ_T over the
+        tiles, so far ≥ Σ φ_S, and the optimal matching duals), so every
+        empty move uses up slack.
+    strict : bool
+        Strict-improvement model below an incumbent (see
+        :func:`solvers.timeexp.run_exact`, 4.): INFEASIBLE proves the
+        incumbent optimal.
+    bounds : {"best", "chain", "none"}
+        Which lower bound feeds the ``objective ≥ LB`` row and the proof
+        by a bound (``"none"``: only the model proves; for tests).
     sat_params : dict, optional
         Extra ``SatParameters`` fields; unknown ``**params`` that name a
         ``SatParameters`` field are passed on too.
@@ -223,5 +238,6 @@ def cpsat(instance: Instance, *, cost: CostModel,
         "cpsat", _backend(num_workers, seed, extra, log, cuts), instance,
         cost=cost, time_limit=time_limit, seed=seed, initial=initial,
         horizon=horizon, region=region, margin=margin,
-        max_rounds=max_rounds,
-        params={"num_workers": num_workers, "cuts": cuts, **extra}, meta=meta)
+        max_rounds=max_rounds, strict=strict, bounds=bounds,
+        params={"num_workers": num_workers, "cuts": cuts, "strict": strict,
+                **extra}, meta=meta)

@@ -75,7 +75,9 @@ class Formulation:
     f: dict = field(default_factory=dict)
     s: dict = field(default_factory=dict)
     lm: dict = field(default_factory=dict)
+    em: dict = field(default_factory=dict)
     z: list = field(default_factory=list)
+    zl: list = field(default_factory=list)
     objective: Any = None
 
     def hint(self, traj: Trajectory):
@@ -113,6 +115,12 @@ class Formulation:
         for t, zt in enumerate(tm.cumulative_cost(traj)):
             if t > 0:
                 yield self.z[t], zt
+        for t, e in self.em.items():
+            kind, _ = traj.actions[t]
+            yield e, int(kind == MV and not traj.states[t][2])
+        for t, zt in enumerate(tm.cumulative_cost(traj, trips_only=True)):
+            if t > 0 and self.zl:
+                yield self.zl[t], zt
 
     def actions(self, is_true) -> list[tuple[str, int]]:
         """Per-step actions of a solution (``is_true(var)`` reads it)."""
@@ -124,8 +132,13 @@ class Formulation:
 
 
 def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
-          deadline: float | None = None) -> Formulation:
-    """Write the whole model; the caller minimises ``objective``."""
+          deadline: float | None = None,
+          obj_cap: int | None = None) -> Formulation:
+    """Write the whole model; the caller minimises ``objective``.
+
+    ``lb_scaled ≤ objective`` always; ``objective ≤ obj_cap`` when it is
+    given (the strict-improvement model of
+    :func:`solvers.timeexp.run_exact`)."""
     F = Formulation(tm)
     V, H, n = len(tm.cells), tm.horizon, tm.n
     arcs = tm.arcs
@@ -140,13 +153,18 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
                 fr = 1 if i == tm.r0 else 0
             r[i, t] = em.bool(f"r{i}_{t}", fr)
         c[t] = em.bool(f"c{t}", tm.c_fixed(t))
+    # The row objective >= lb_scaled leaves only plans with at least
+    # ceil(lb_scaled / max weight) operations, and nops form a suffix, so
+    # no step before that is a nop (implied by the model's own rows;
+    # written out because CP-SAT does not find it by propagation).
+    busy = -(-max(lb_scaled, 0) // max(max(tm.weights), 1))
     for t in range(H):
         check_deadline(deadline)
         for kind in (MV, PK, DP):
             for a in range(len(arcs)):
                 if tm.action_allowed(kind, a, t):
                     act[kind, a, t] = em.bool(f"{kind}{a}_{t}")
-        nop[t] = em.bool(f"nop{t}")
+        nop[t] = em.bool(f"nop{t}", 0 if t < busy else None)
 
     def acts(kind: str, t: int, arc_ids) -> list:
         return [act[kind, a, t] for a in arc_ids if (kind, a, t) in act]
@@ -236,15 +254,29 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
                       - lsum(F.f[a, tau] for a in tm.in_arcs[i])
                       - F.s[i, tau] + x[i, tau], pa, n)
     # Objective: cost per step, cumulative cost z[t], potential cuts.
+    # With cuts, also the cumulative *trip* cost zl[t] (pickups, drops and
+    # loaded moves: z minus the empty moves), which the cuts bound.
     we, wl, wp, wd = tm.weights
     step_terms: list[list] = []
+    empty_terms: list = []  # per step: cost of its empty move (or 0)
     for t in range(H):
         check_deadline(deadline)
         mvs, pks, dps = (acts(k, t, all_arcs) for k in (MV, PK, DP))
         terms: list = []
+        empty: Any = 0
+        if mvs and cuts and we and (tm.unit_objective or we == wl):
+            # em[t] = mv[t] ∧ ¬c[t] (an empty move)
+            e = em.bool(f"em{t}")
+            mv_t = lsum(mvs)
+            em.add(e <= mv_t)
+            em.add(e <= 1 - c[t])
+            em.add(e >= mv_t - c[t])
+            F.em[t] = e
+            empty = we * e
         if tm.unit_objective:  # w * (1 - nop[t]), without constants
             terms.append(we * lsum([*mvs, *pks, *dps]))
             step_terms.append(terms)
+            empty_terms.append(empty)
             continue
         if mvs and we != wl:
             lm = em.bool(f"lm{t}")
@@ -254,6 +286,7 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
             em.add(lm >= mv_t + c[t] - 1)
             F.lm[t] = lm
             terms.append(we * (mv_t - lm) + wl * lm)
+            empty = we * (mv_t - lm)
         elif mvs:
             terms.append(we * lsum(mvs))
         if pks:
@@ -261,20 +294,42 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
         if dps:
             terms.append(wd * lsum(dps))
         step_terms.append(terms)
-    ub = max(tm.weights) * H
+        empty_terms.append(empty)
+    ub = max(tm.weights) * H if obj_cap is None else max(obj_cap, 0)
     z = F.z
     z.append(0)
+    # Bounds on the cost of the first t steps: each costs <= wmax, the
+    # first `busy` are operations (>= wmin each), and the rest of a plan
+    # still has >= busy - t operations, all within ub.
+    wmin, wmax = min(tm.weights), max(tm.weights)
     for t in range(1, H + 1):
-        z.append(em.num(f"z{t}", 0, ub))
+        lo_t = wmin * min(t, busy)
+        hi_t = min(wmax * t, ub - wmin * max(busy - t, 0))
+        z.append(em.num(f"z{t}", lo_t, max(lo_t, hi_t)))
     for t in range(H):
         check_deadline(deadline)
         em.add(z[t + 1] == z[t] + lsum(step_terms[t]))
     if cuts:
+        # zl[t]: trip cost of the steps before t. The potential cuts bound
+        # trip costs only (their chains of trips, tm.potential_cuts, never
+        # count an empty move), so they hold on zl, and every empty move
+        # then uses up slack: Σ empty ≤ cap − matching (t = 0 row).
+        zl = F.zl
+        zl.append(0)
+        for t in range(1, H + 1):
+            zl.append(em.num(f"zl{t}", 0, ub))
+        for t in range(H):
+            check_deadline(deadline)
+            em.add(zl[t + 1] == zl[t] + lsum(step_terms[t])
+                   - empty_terms[t])
+        em.add(zl[H] <= z[H])
         for side, coef, const, carry in tm.potential_cuts():
-            for t in range(1, H):
+            for t in range(0, H) if side == "rest" else range(1, H + 1):
                 lhs = (lsum(coef[i] * x[i, t] for i in range(V) if coef[i])
                        + const + carry * c[t])
-                em.add(lhs <= (z[H] - z[t] if side == "rest" else z[t]))
+                em.add(lhs <= (zl[H] - zl[t] if side == "rest" else zl[t]))
     F.objective = z[H]
     em.add(F.objective >= lb_scaled)
+    if obj_cap is not None:
+        em.add(F.objective <= obj_cap)
     return F

@@ -315,6 +315,7 @@ class TimeModel:
             rows.append(("done", self.dual_s[0], self.dual_s[1], wp))
         return rows
 
+
     @property
     def n(self) -> int:
         return self.instance.n
@@ -413,9 +414,13 @@ class TimeModel:
             states.append(states[-1])
         return Trajectory(states, actions)
 
-    def cumulative_cost(self, traj: Trajectory) -> list[int]:
-        """``z[t]``: scaled cost of the trajectory's steps before t."""
+    def cumulative_cost(self, traj: Trajectory,
+                        trips_only: bool = False) -> list[int]:
+        """``z[t]``: scaled cost of the trajectory's steps before t
+        (``trips_only``: without empty moves, i.e. ``zl[t]``)."""
         we, wl, wp, wd = self.weights
+        if trips_only:
+            we = 0
         z = [0]
         for t, (kind, _a) in enumerate(traj.actions):
             w = {NOP: 0, PK: wp, DP: wd,
@@ -459,52 +464,61 @@ class TimeModel:
         return Schedule(self.instance.robot, tuple(ops))
 
 
-def _kr_potentials(tm: TimeModel):
-    """Integer optimal duals of the c'-matching S → T with the far side
-    ``≤ 0``, extended to every region cell: ``((coef per cell, Σ far
-    side) for "rest", the same for "done")``, or ``None`` each when the LP
-    fails (the cuts are then skipped; never an invalid row)."""
+def _chain_metric_scaled(tm: TimeModel) -> ChainMetric:
+    we, wl, wp, wd = tm.weights
+    return ChainMetric(CostModel(float(we), float(wl), float(wp),
+                                 float(wd)))
+
+
+def _far_dual(tm: TimeModel, near: list[Cell], far: list[Cell],
+              metric: ChainMetric) -> tuple[tuple[int, ...], int] | None:
+    """An optimal dual of the c'-matching ``near → far`` with the far
+    side's duals ``b ≤ 0`` (rounded to integers), extended to every region
+    cell: ``(coef, Σ b)`` with ``coef[v] = min_f c'(v, f) − b_f ≥ 0``.
+
+    Any ``b ≤ 0`` gives a feasible dual for *every* configuration (``coef``
+    is computed from ``b`` exactly), so the row is valid whichever
+    ``near`` it was optimised for; ``None`` when the LP fails."""
     try:
         import numpy as np
         from scipy.optimize import linprog
     except ImportError:  # pragma: no cover
-        return None, None
-    we, wl, wp, wd = tm.weights
-    metric = ChainMetric(CostModel(float(we), float(wl), float(wp),
-                                   float(wd)))
-    inst = tm.instance
-    S, T = sorted(inst.start), sorted(inst.target)
-    n = len(S)
-    cst = np.array([[metric(manhattan(s, t)) for t in T] for s in S])
-    # variables: a_s (n, free), b_t (n, <= 0); maximise Σa + Σb.
+        return None
+    n = len(near)
+    if n == 0 or n != len(far):
+        return None
+    cst = np.array([[metric(manhattan(a, b)) for b in far] for a in near])
+    # variables: a (n, free), b (n, <= 0); maximise Σa + Σb.
     A = np.zeros((n * n, 2 * n))
     for i in range(n):
         for j in range(n):
             A[i * n + j, i] = 1
             A[i * n + j, n + j] = 1
-    out = []
-    for far_rows in (False, True):
-        # "rest": far side = T columns (b <= 0); "done": far side = S rows.
-        bounds = ([(None, None)] * n + [(None, 0)] * n if not far_rows
-                  else [(None, 0)] * n + [(None, None)] * n)
-        try:
-            res = linprog(-np.ones(2 * n), A_ub=A, b_ub=cst.ravel(),
-                          bounds=bounds, method="highs")
-        except Exception:  # pragma: no cover
-            out.append(None)
-            continue
-        if res.status != 0:
-            out.append(None)
-            continue
-        # the far side's duals (rounded to integers, clipped to <= 0) and
-        # every cell's potential against them (c' is symmetric)
-        cells, vals = (S, res.x[:n]) if far_rows else (T, res.x[n:])
-        far = [min(0, round(v)) for v in vals]
-        coef = tuple(max(0, int(min(metric(manhattan(c, f)) - b
-                                    for f, b in zip(cells, far, strict=True))))
-                     for c in tm.cells)
-        out.append((coef, int(sum(far))))
-    return out[0], out[1]
+    try:
+        res = linprog(-np.ones(2 * n), A_ub=A, b_ub=cst.ravel(),
+                      bounds=[(None, None)] * n + [(None, 0)] * n,
+                      method="highs")
+    except Exception:  # pragma: no cover
+        return None
+    if res.status != 0:
+        return None
+    bs = [min(0, round(v)) for v in res.x[n:]]
+    coef = tuple(max(0, int(min(metric(manhattan(c, f)) - b
+                                for f, b in zip(far, bs, strict=True))))
+                 for c in tm.cells)
+    return coef, int(sum(bs))
+
+
+def _kr_potentials(tm: TimeModel):
+    """Integer optimal duals of the c'-matching S → T with the far side
+    ``≤ 0``, extended to every region cell: ``((coef per cell, Σ far
+    side) for "rest", the same for "done")``, or ``None`` each when the LP
+    fails (the cuts are then skipped; never an invalid row)."""
+    metric = _chain_metric_scaled(tm)
+    inst = tm.instance
+    S, T = sorted(inst.start), sorted(inst.target)
+    # "rest": far side = T (b <= 0); "done": far side = S.
+    return _far_dual(tm, S, T, metric), _far_dual(tm, T, S, metric)
 
 
 @dataclass
@@ -559,19 +573,60 @@ MODEL_MAX_CELL_STEPS = 2_000_000
 ASTAR_SEED_MAX_N = 16
 
 
+#: Exact A* (weight 1) seeds the exact models up to this many tiles, on
+#: at most :data:`EXACT_SEED_SHARE` of the time limit (and
+#: :data:`EXACT_SEED_MAX_S`): at n ≤ 6 it finds OPT in < 0.3 s, so the
+#: models only have to prove it (the proof never rests on A*'s status).
+EXACT_SEED_MAX_N = 12
+EXACT_SEED_SHARE = 0.2
+EXACT_SEED_MAX_S = 10.0
+
+
+def exact_seed(instance: Instance, cost: CostModel,
+               time_limit: float | None, seed: int
+               ) -> tuple[Schedule | None, bool, str]:
+    """Exact A*'s schedule within a short budget: ``(schedule, A* called
+    it optimal, note)``. Only an incumbent: callers never use the flag as
+    a proof, only to skip the other heuristics."""
+    if instance.n > EXACT_SEED_MAX_N:
+        return None, False, "exact A* seed skipped (n too large)"
+    budget = EXACT_SEED_MAX_S if time_limit is None else min(
+        EXACT_SEED_MAX_S, max(EXACT_SEED_SHARE * time_limit, 0.0))
+    if budget <= 0.05:
+        return None, False, "no time for the exact A* seed"
+    try:
+        from solvers.astar import astar
+
+        res = astar(instance, cost=cost, time_limit=budget, seed=seed)
+    except Exception as exc:  # a broken seed is not fatal
+        return None, False, f"exact A* seed failed: {type(exc).__name__}"
+    sched = res.schedule
+    if sched is None or not verify(instance, sched, cost).ok:
+        return None, False, "exact A* seed found no valid schedule"
+    return sched, res.status == Status.OPTIMAL, f"astar ({res.status.value})"
+
+
 def heuristic_schedule(instance: Instance, cost: CostModel,
                        time_limit: float | None, seed: int
                        ) -> tuple[Schedule | None, str]:
-    """The cheapest verified schedule of the heuristics in
-    :data:`HEURISTICS` that can be imported, and of weighted A* (w = 1.5)
-    up to :data:`ASTAR_SEED_MAX_N` tiles (each gets at most 5 s and an
-    equal share of ``time_limit``); ``(None, why)`` if none works."""
+    """The cheapest verified schedule of exact A* on a short budget
+    (:func:`exact_seed`; alone when it finishes), else also of the
+    heuristics in :data:`HEURISTICS` that can be imported, and of
+    weighted A* (w = 1.5) up to :data:`ASTAR_SEED_MAX_N` tiles (each gets
+    at most 5 s and an equal share of ``time_limit``); ``(None, why)`` if
+    none works."""
     import importlib
 
-    best: Schedule | None = None
-    best_cost = math.inf
-    src = "none"
-    notes = []
+    t0 = time.perf_counter()
+    ex, done, note = exact_seed(instance, cost, time_limit, seed)
+    if ex is not None and done:
+        return ex, "astar-exact"
+    best: Schedule | None = ex
+    best_cost = math.inf if ex is None else verify(instance, ex, cost).cost
+    src = "astar-exact" if ex is not None else "none"
+    notes = [note]
+    if time_limit is not None:
+        time_limit = max(time_limit - (time.perf_counter() - t0), 0.0)
     each = 5.0 if time_limit is None else min(
         5.0, max(time_limit, 0.0) / (2 * len(HEURISTICS)))
     for name in (*HEURISTICS, "astar"):
@@ -633,8 +688,10 @@ def check_deadline(deadline: float | None) -> None:
         raise BuildTimeout
 
 
-Backend = Callable[[TimeModel, "Trajectory | None", int, "float | None"],
-                   Outcome]
+#: ``backend(model, hint, lb_scaled, time_left, cap)``: ``cap`` (scaled
+#: integer or ``None``) adds the row ``objective ≤ cap``.
+Backend = Callable[[TimeModel, "Trajectory | None", int, "float | None",
+                    "int | None"], Outcome]
 
 
 def _cost(instance: Instance, sched: Schedule, cost: CostModel
@@ -648,7 +705,8 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
               initial: Schedule | None, horizon: int | None,
               region: str, margin: int, max_rounds: int,
               params: dict[str, Any], meta: dict[str, Any],
-              screen_share: float = 0.5) -> Result:
+              screen_share: float = 0.5, strict: bool = True,
+              bounds: str = "best") -> Result:
     """The solve loop shared by ``cpsat`` and ``ilp``.
 
     1. Upper bound: ``initial`` (verified) or GLC; lower bound: max of
@@ -661,11 +719,27 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
        With ``region = "auto"`` and an incumbent whose proven region
        exceeds bbox + ``margin``, a first *screening* round solves on
        bbox + ``margin`` (``screen_share`` of the remaining time) to get a
-       better incumbent, hence a smaller proven region.
+       better incumbent, hence a smaller proven region (skipped when exact
+       A* finished: its schedule is then already optimal).
     3. A model optimum ``v`` is the true optimum when the model contains
        the proven region and horizon for ``v`` (every plan of cost ≤ v is
        in the model) or when ``v`` meets the lower bound. Otherwise the
        model is rebuilt from ``v`` and solved again (≤ ``max_rounds``).
+    4. ``strict`` (default; needs an incumbent of cost ``U``, a proven
+       region and horizon, and no ``horizon`` override): the model asks
+       for a *strict improvement*. It is built on the proven region and
+       horizon of cost ``U − δ`` (``δ = 1/scale``, the objective's unit)
+       with the row ``objective ≤ U·scale − 1`` and no hint. It contains
+       every plan of cost < U, so (a) INFEASIBLE proves the incumbent
+       optimal (proof by exhaustion of the model), (b) a proven model
+       optimum ``v < U`` is the optimum, (c) at the time limit the
+       solver's bound ``b`` gives ``OPT ≥ min(U, b)``. The proof is the
+       backend's alone; where the incumbent came from does not matter.
+    ``meta["proof"]`` says which argument proved ``optimal``.
+    ``bounds``: ``"best"`` (chain matching and
+    ``lower_bounds.best_lower_bound``), ``"chain"`` (the chain matching
+    only) or ``"none"`` (no lower bound at all: no ``objective ≥ LB`` row
+    and no proof by a bound, so only a model can prove; for tests).
     """
     t0 = time.perf_counter()
 
@@ -697,7 +771,11 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
         return result(Status.FAILED, None, None, str(exc))
     metric = ChainMetric(cost)
     lb_chain = chain_matching(instance, cost, metric)
-    lb_ext, lb_src = external_lower_bound(instance, cost)
+    if bounds not in ("best", "chain", "none"):
+        raise ValueError("bounds must be 'best', 'chain' or 'none'")
+    params["bounds"] = bounds
+    lb_ext, lb_src = (external_lower_bound(instance, cost)
+                      if bounds == "best" else (None, f"bounds={bounds}"))
     meta["lb_chain_matching"] = lb_chain
     meta["lb_external"] = lb_ext
     meta["lb_external_source"] = lb_src
@@ -726,10 +804,16 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
         meta["lb_external_discarded"] = lb_ext
         lb_ext = None
     lb = max(lb_chain, lb_ext if lb_ext is not None else 0.0)
+    if bounds == "none":
+        lb = 0.0
 
     def lb_ok(v: float) -> bool:
         """Cost ``v`` meets the proven lower bound."""
         return v <= math.ceil(lb * scale - EPS) / scale + EPS
+
+    if best is not None and lb_ok(best_cost):
+        meta["proof"] = "cost meets the lower bound"
+        return result(Status.OPTIMAL, best, best_cost)
 
     def exact_for(v: float, cells: frozenset[Cell], H: int) -> bool:
         """Every plan of cost ≤ v lives in (cells, H)."""
@@ -744,7 +828,7 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
     guess_h = horizon
     guess_margin = margin
     use_bbox = region == "bbox"
-    if region == "auto" and best is not None:
+    if region == "auto" and best is not None and source != "astar-exact":
         # Screen on bbox + margin first when the incumbent's proven region
         # is larger: the screening optimum is a much better upper bound,
         # which shrinks the proven region of the next round.
@@ -767,12 +851,23 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
         # Build the model: proven region/horizon of the incumbent's cost
         # when available, else bbox + margin and a given/guessed horizon.
         cells: frozenset[Cell] | None = None
-        if best is not None and not use_bbox:
+        cap: int | None = None  # objective <= cap (strict improvement)
+        if (strict and best is not None and not use_bbox
+                and horizon is None):
+            cap = round(best_cost * scale) - 1
+            cells = proven_region(instance, cost, cap / scale, lb_chain,
+                                  metric)
+            ph = proven_horizon(cost, cap / scale)
+            if cells is None or ph is None:
+                cells, cap = None, None
+        if cap is None and best is not None and not use_bbox:
             cells = proven_region(instance, cost, best_cost, lb_chain,
                                   metric)
         if cells is None:
             cells = bbox_region(instance, guess_margin)
-        if best is not None:
+        if cap is not None:
+            H = max(ph, 1)  # type: ignore[arg-type]
+        elif best is not None:
             cells = cells | _cells_of(instance, best)
             ph = proven_horizon(cost, best_cost)
             if horizon is not None:
@@ -798,20 +893,25 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
                            "status": "skipped", "skipped": too_large})
             break
         model = TimeModel(instance, tuple(cells), H, weights, scale)
-        model_exact = best is not None and exact_for(best_cost, cells, H)
-        hint = model.trajectory(best) if best is not None else None
+        if cap is not None:
+            model_exact = exact_for(cap / scale, cells, H)
+            hint = None  # the incumbent costs more than the cap
+        else:
+            model_exact = best is not None and exact_for(best_cost, cells,
+                                                         H)
+            hint = model.trajectory(best) if best is not None else None
         lb_scaled = math.ceil(lb * scale - EPS)
         budget = left()
         if screening and budget is not None:
             budget *= screen_share
-        out = backend(model, hint, lb_scaled, budget)
+        out = backend(model, hint, lb_scaled, budget, cap)
         status = out.status
         info = {**model.stats(), "status": out.status,
                 "objective": None if out.objective is None
                 else out.objective / scale,
                 "bound": None if out.bound is None else out.bound / scale,
                 "exact_model": model_exact, "hinted": hint is not None,
-                **out.info}
+                "cap": None if cap is None else cap / scale, **out.info}
         rounds.append(info)
         sound = False  # the model's solution is valid and as priced
         if out.actions is not None:
@@ -835,9 +935,33 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
                           else Status.FAILED, best, lb,
                           "internal error: the model optimum does not "
                           "decode to a valid schedule of that cost")
+        if cap is not None and model_exact:
+            # Strict-improvement round (see 4. above): decide here.
+            if out.status == "optimal":
+                meta["proof"] = ("model optimum; the model holds every "
+                                 "plan cheaper than the incumbent")
+                return result(Status.OPTIMAL, best, best_cost)
+            if out.status == "infeasible":
+                meta["proof"] = (f"no plan of cost <= {cap / scale:g}: "
+                                 "the strict-improvement model (proven "
+                                 "region and horizon) is infeasible")
+                return result(Status.OPTIMAL, best, best_cost)
+            bound = lb
+            if out.bound is not None and math.isfinite(out.bound):
+                # OPT >= min(U, b): plans cheaper than U are in the model
+                b = math.ceil(out.bound - 1e-6) / scale
+                bound = max(lb, min(best_cost, b))
+            if best is not None and bound >= best_cost - EPS:
+                meta["proof"] = "solver bound meets the incumbent"
+                return result(Status.OPTIMAL, best, best_cost)
+            return result(Status.TIMEOUT, best, bound, "time limit reached")
         if out.status == "optimal" and best is not None:
             # The model optimum is best_cost (the hint, if any, is in it).
             if lb_ok(best_cost) or exact_for(best_cost, cells, H):
+                meta["proof"] = ("cost meets the lower bound"
+                                 if lb_ok(best_cost) else
+                                 "model optimum; the model holds every "
+                                 "plan of that cost")
                 return result(Status.OPTIMAL, best, best_cost)
             if (horizon is not None or proven_horizon(cost, best_cost)
                     is None or proven_region(instance, cost, best_cost,
@@ -866,6 +990,7 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
         break  # limit reached
     meta["ub_source"] = source
     if best is not None and lb_ok(best_cost):
+        meta["proof"] = "cost meets the lower bound"
         return result(Status.OPTIMAL, best, best_cost)
     bound = lb
     if last_bound is not None and model_exact:

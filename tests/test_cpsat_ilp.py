@@ -83,24 +83,42 @@ def tiny_instances() -> list[Instance]:
 INSTANCES = tiny_instances()
 OPT = {i: brute_optimum(inst, CostModel.unit())
        for i, inst in enumerate(INSTANCES)}
+#: ``meta["proof"]`` of a proof by a model (not by a lower bound)
+MODEL_PROOFS = ("no plan of cost", "model optimum")
 
 
 @pytest.mark.parametrize("k", range(len(INSTANCES)))
 def test_cpsat_matches_brute_force(k):
+    """Without lower bounds only the model can prove (here: the strict-
+    improvement model below exact A*'s incumbent is infeasible)."""
     inst = INSTANCES[k]
-    res = solve(inst, "cpsat", time_limit=30)
+    res = solve(inst, "cpsat", time_limit=30, bounds="none")
     assert res.status == Status.OPTIMAL, res.summary()
     assert res.cost == OPT[k]
     assert res.lower_bound == OPT[k]
+    assert res.meta["proof"].startswith(MODEL_PROOFS)
     assert verify(inst, res.schedule).ok
 
 
 @pytest.mark.parametrize("k", [0, 1, 2, 3, 4, 6, 7, 8])
 def test_ilp_matches_brute_force(k):
     inst = INSTANCES[k]
-    res = solve(inst, "ilp", time_limit=30)
+    res = solve(inst, "ilp", time_limit=30, bounds="none")
     assert res.status == Status.OPTIMAL, res.summary()
     assert res.cost == OPT[k]
+    assert res.meta["proof"].startswith(MODEL_PROOFS)
+
+
+@pytest.mark.parametrize("name", ["cpsat", "ilp"])
+def test_default_bounds_and_non_strict_models_agree(name):
+    """The default path (lower bounds on) and the non-strict model (a
+    minimisation hinted with the incumbent) give the same optima."""
+    for k in (3, 8):
+        a = solve(INSTANCES[k], name, time_limit=30)
+        b = solve(INSTANCES[k], name, time_limit=30, strict=False,
+                  bounds="chain")
+        assert a.status == b.status == Status.OPTIMAL
+        assert a.cost == b.cost == OPT[k]
 
 
 WEIGHTED = [CostModel.expensive_pickup(2),
@@ -111,8 +129,8 @@ WEIGHTED = [CostModel.expensive_pickup(2),
 def test_weighted_models_agree(k, w):
     inst, cost = INSTANCES[k], WEIGHTED[w]
     ref = brute_optimum(inst, cost)
-    a = solve(inst, "cpsat", cost=cost, time_limit=30)
-    b = solve(inst, "ilp", cost=cost, time_limit=30)
+    a = solve(inst, "cpsat", cost=cost, time_limit=30, bounds="none")
+    b = solve(inst, "ilp", cost=cost, time_limit=30, bounds="none")
     assert a.status == Status.OPTIMAL and b.status == Status.OPTIMAL
     assert a.cost == pytest.approx(ref) and b.cost == pytest.approx(ref)
     assert a.lower_bound == pytest.approx(ref)
@@ -141,10 +159,16 @@ def test_without_upper_bound_and_with_initial(monkeypatch):
     res = solve(inst, "cpsat", time_limit=30)
     assert res.status == Status.OPTIMAL and res.cost == OPT[k]
     assert res.meta["ub_source"] in ("cpsat", "none")
-    res2 = solve(inst, "cpsat", time_limit=30, initial=res.schedule)
+    res2 = solve(inst, "cpsat", time_limit=30, initial=res.schedule,
+                 bounds="none")
     assert res2.status == Status.OPTIMAL and res2.cost == OPT[k]
     assert res2.meta["ub_source"] == "initial"
-    assert res2.meta["rounds"][0]["hinted"]
+    first = res2.meta["rounds"][0]
+    assert first["cap"] == OPT[k] - 1 and first["status"] == "infeasible"
+    res3 = solve(inst, "cpsat", time_limit=30, initial=res.schedule,
+                 strict=False, bounds="none")
+    assert res3.status == Status.OPTIMAL and res3.cost == OPT[k]
+    assert res3.meta["rounds"][0]["hinted"]
 
 
 def test_timeout_path_returns_valid_or_none():
@@ -240,26 +264,6 @@ def test_time_limit_honoured_while_building(name, monkeypatch):
     assert res.schedule is not None and res.lower_bound <= res.cost
 
 
-def test_ilp_stops_when_highs_overruns_its_time_limit():
-    """On this n = 4 instance HiGHS ran 197 s past a 58 s time_limit; the
-    watchdog cancels it, and the run returns its verified incumbent."""
-    import random
-    import time
-
-    rng = random.Random(7004)
-    insts = []
-    while len(insts) < 3:
-        inst = random_instance(4, rng)
-        if inst.start != inst.target:
-            insts.append(inst)
-    inst = insts[2]
-    t0 = time.perf_counter()
-    res = solve(inst, "ilp", time_limit=4)
-    assert time.perf_counter() - t0 < 25
-    assert res.status in (Status.TIMEOUT, Status.OPTIMAL)
-    assert res.schedule is not None and res.lower_bound <= res.cost
-
-
 @pytest.mark.parametrize("cost", [CostModel.unit(), CostModel(1, 2, 1, 1),
                                   CostModel(0.5, 1.5, 2, 1)])
 def test_potential_cuts_hold_along_optimal_schedules(cost):
@@ -299,3 +303,98 @@ def test_potential_cuts_hold_along_optimal_schedules(cost):
         assert sum(coef[v] for v in tm.start) + const == round(mt)
         tight += 1
     assert checked > 2000 and tight > 50
+
+
+def _bench_instance(n: int, k: int, seed: int = 7) -> Instance:
+    """Instance ``#k`` of ``benchmarks/bench_exact_models.py`` at ``n``."""
+    rng = random.Random(seed * 1000 + n)
+    insts: list[Instance] = []
+    while len(insts) <= k:
+        inst = random_instance(n, rng)
+        if inst.start != inst.target:
+            insts.append(inst)
+    return insts[k]
+
+
+@pytest.mark.parametrize("name", ["cpsat", "ilp"])
+def test_whole_call_returns_within_limit_when_it_cannot_prove(name):
+    """n = 6 #5 of the benchmark (OPT 51, chain LB 48): neither model
+    proves it in 5 s (HiGHS is still in presolve, which ran 70 s past a
+    60 s limit with probing on). The whole call ends within limit + 2.5 s
+    with status timeout, the verified incumbent and a bound below it."""
+    import time
+
+    inst = _bench_instance(6, 5)
+    t0 = time.perf_counter()
+    res = solve(inst, name, time_limit=5, bounds="chain")
+    wall = time.perf_counter() - t0
+    assert wall < 5 + 2.5, (wall, res.meta.get("rounds"))
+    assert res.status == Status.TIMEOUT, res.summary()
+    assert res.schedule is not None and verify(inst, res.schedule).ok
+    assert res.lower_bound <= res.cost
+
+
+def _hint_is_feasible(inst: Instance, cost: CostModel, sched: Schedule,
+                      lb: float) -> None:
+    """Build both backends' rows for the strict frame of ``cost(sched)``
+    (cap = its cost, so the schedule is inside) and check that the
+    schedule's full variable assignment satisfies every row: the cuts
+    (trip-cost potentials, busy steps, z bounds) cut no valid plan."""
+    from ortools.sat.python import cp_model
+
+    from solvers.cpsat import CpsatModel
+    from solvers.ilp import HighsModel
+
+    weights, scale = timeexp.integer_weights(cost)
+    c = verify(inst, sched, cost).cost
+    lbc = timeexp.chain_matching(inst, cost)
+    cells = timeexp.proven_region(inst, cost, c, lbc)
+    H = timeexp.proven_horizon(cost, c) + 2  # so the hint ends in nops
+    tm = timeexp.TimeModel(inst, tuple(cells), H, weights, scale)
+    traj = tm.trajectory(sched)
+    assert traj is not None
+    cap = round(c * scale)
+    lb_s = int(lb * scale + 1e-9)
+    cm = CpsatModel(tm, lb_s, True, None, cap)
+    for var, val in cm.form.hint(traj):
+        cm.model.add(var == val)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    assert solver.solve(cm.model) == cp_model.OPTIMAL, inst.name
+    hm = HighsModel(tm, lb_s, True, None, cap)
+    val = [None] * hm.num_cols
+    for var, v in hm.form.hint(traj):
+        if hasattr(var, "col"):
+            val[var.col] = v
+    em = hm.em
+    for j, v in enumerate(val):
+        assert v is not None and em.lo[j] - 1e-9 <= v <= em.hi[j] + 1e-9
+    for r in range(hm.num_rows):
+        a, b = em.r_start[r], em.r_start[r + 1]
+        act = sum(em.r_val[k] * val[em.r_idx[k]] for k in range(a, b))
+        assert em.r_lo[r] - 1e-9 <= act <= em.r_hi[r] + 1e-9, (inst.name, r)
+
+
+@pytest.mark.parametrize("cost", [CostModel.unit(), CostModel(1, 2, 1, 1)])
+def test_model_rows_hold_along_optimal_schedules(cost):
+    """Every row of both backends, cuts included, holds along exact-A*
+    optimal schedules, with the best lower bound and with OPT as the LB
+    row (OPT makes the busy-step fixing and the z bounds tight)."""
+    from lower_bounds import best_lower_bound
+
+    rng = random.Random(4242)
+    done = 0
+    unit = cost == CostModel.unit()
+    while done < (4 if unit else 2):
+        n = 3 + done % 2 if unit else 3  # weighted models are larger
+        inst = random_instance(n, rng)
+        if inst.start == inst.target:
+            continue
+        res = solve(inst, "astar", cost=cost)
+        assert res.status == Status.OPTIMAL
+        sched = timeexp.simplify(inst, res.schedule)
+        # OPT itself is the tightest valid LB row (tight busy steps)
+        for lb in (min(best_lower_bound(inst, cost=cost), res.cost),
+                   res.cost):
+            _hint_is_feasible(inst, cost, sched, lb)
+        done += 1
