@@ -173,7 +173,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--clock", choices=["wall", "process"],
                     default="process")
-    ap.add_argument("--max-states", type=int, default=4_000_000)
+    ap.add_argument("--max-states", type=int, default=None,
+                    help="A* state limit (default: the engine's MAX_STATES)")
     ap.add_argument("--speedup-ns", nargs="+", type=int, default=[6, 7])
     ap.add_argument("--speedup-count", type=int, default=5)
     ap.add_argument("--bfs-states", type=int, default=3_000_000)

@@ -710,10 +710,13 @@ def _setup(s: _Search, sched: Schedule | None, sched_cost: float,
 
 
 ENGINES = ("auto", "compiled", "python")
+#: Default state limits (``max_states=None``): about 0.8 GB of tables per
+#: 4 M states in the compiled core, far more as Python objects.
+MAX_STATES = {"compiled": 12_000_000, "python": 4_000_000}
 
 
 def _new_search(engine: str, instance: Instance, cost: CostModel,
-                weight: float, decay: float, max_states: int,
+                weight: float, decay: float, max_states: int | None,
                 deadline: float | None, region: bool, moment: bool,
                 clock: Any, extra: float, sched: Schedule | None,
                 sched_cost: float, upper: float | None) -> tuple[Any, str]:
@@ -725,7 +728,8 @@ def _new_search(engine: str, instance: Instance, cost: CostModel,
     if engine != "python":
         from solvers.astar_core import CoreSearch
 
-        cs = CoreSearch(instance, cost, weight, decay, max_states, deadline,
+        cs = CoreSearch(instance, cost, weight, decay,
+                        max_states or MAX_STATES["compiled"], deadline,
                         region, moment)
         cs.clock = clock
         cs.extra_root = extra
@@ -733,8 +737,8 @@ def _new_search(engine: str, instance: Instance, cost: CostModel,
         if cs.prepare():
             return cs, ""
         why = cs.fit_reason
-    s = _Search(instance, cost, weight, decay, max_states, deadline,
-                region, moment)
+    s = _Search(instance, cost, weight, decay,
+                max_states or MAX_STATES["python"], deadline, region, moment)
     s.clock = clock
     s.extra_root = extra
     _setup(s, sched, sched_cost, upper)
@@ -776,7 +780,7 @@ def _library_bound(instance: Instance, cost: CostModel) -> float:
 
 def astar(instance: Instance, *, cost: CostModel | None = None,
           time_limit: float | None = None, seed: int = 0,
-          max_states: int = 4_000_000, upper: float | None = None,
+          max_states: int | None = None, upper: float | None = None,
           initial: Schedule | None = None, weight: float = 1.0,
           decay: float = 0.5, use_glc: bool = True, region: bool = True,
           clock: str = "wall", root_bounds: bool = True,
@@ -795,8 +799,10 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         Seconds of search (the GLC and CH2C seeds take 5 % each, at least 1 s).
     seed : int
         Unused (the search is deterministic); recorded.
-    max_states : int
-        Stop (``timeout``, reason "state limit") above this many states.
+    max_states : int, optional
+        Stop (``timeout``, reason "state limit") above this many states;
+        default :data:`MAX_STATES` of the engine that runs (12 M compiled,
+        about 2.5 GB; 4 M Python).
     upper : float, optional
         A known upper bound on the optimum (prunes ``f > upper``).
     initial : Schedule, optional
