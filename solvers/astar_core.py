@@ -208,8 +208,8 @@ def _pop(hf, hg, hs, hx, n):
 @njit(cache=True)
 def _bounds(row, r, xy, inT, tcells, inC, stamp, m_known, fp, ip, mom):
     """``(M(C), h(C, r))`` for the tiles ``row`` (``inC[c] == stamp``):
-    the computation of :func:`solvers.astar_kernels.state_bounds` plus
-    the count part of count_far; the moment term only when ``mom``."""
+    :func:`solvers.astar_kernels.bounds_xy` plus the count part of
+    count_far; the moment term only when ``mom``."""
     me, ml, pk, dp = fp[0], fp[1], fp[2], fp[3]
     n = row.shape[0]
     k = 0
@@ -232,29 +232,15 @@ def _bounds(row, r, xy, inT, tcells, inC, stamp, m_known, fp, ip, mom):
             i[a, 0] = xy[c, 0]
             i[a, 1] = xy[c, 1]
             a += 1
-    m = m_known if m_known >= 0 else _k.matching(o, i, pk + dp, ml)
-    mis = np.empty((2 * k, 2), dtype=np.int64)
-    mis[:k] = o
-    mis[k:] = i
-    rx = xy[r, 0]
-    ry = xy[r, 1]
-    far = _k.far_moves(mis, rx, ry)
+    m, far, mv = _k.bounds_xy(o, i, xy[r, 0], xy[r, 1], m_known, pk, dp,
+                              ml, me, ip[0], ip[1], ip[2], ip[3],
+                              mom and ip[4] != 0 and k > 0, ip[6])
     h = m
     cf = pk * k + dp * k + min(me, ml) * far
     if cf > h:
         h = cf
-    if mom and ip[4] != 0 and k > 0:
-        X = 0
-        Y = 0
-        for j in range(k):
-            X += i[j, 0] - o[j, 0]
-            Y += i[j, 1] - o[j, 1]
-        tlo_x, thi_x, tlo_y, thi_y = ip[0], ip[1], ip[2], ip[3]
-        trav = _k.travel(mis, rx, ry, tlo_x, thi_x, tlo_y, thi_y)
-        mom = _k.moment(m, X, Y, tlo_x - rx, thi_x - rx, tlo_y - ry,
-                        thi_y - ry, k, k, 0, pk, dp, ml, me, trav, ip[6])
-        if mom > h:
-            h = mom
+    if mv > h:
+        h = mv
     return m, h
 
 

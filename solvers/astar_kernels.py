@@ -187,18 +187,15 @@ def _decode(b: np.ndarray, xy: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def state_bounds(ob: np.ndarray, ib: np.ndarray, xy: np.ndarray, rx: int,
-                 ry: int, m_known: float, pk: float, dp: float, ml: float,
-                 me: float, tlo_x: int, thi_x: int, tlo_y: int, thi_y: int,
-                 use_moment: bool, grid_max: int):
-    """For the state with Out / In given as bitmask bytes ``ob`` / ``ib``
-    over the cell coordinates ``xy`` and the robot on ``(rx, ry)``:
-    ``(M, far, moment)`` — the trip matching (``m_known`` when ≥ 0), the
-    far term of count_far (:func:`far_moves`) and the moment bound
-    (:func:`moment`, 0 when ``use_moment`` is false or nothing is
-    misplaced)."""
-    o = _decode(ob, xy)
-    i = _decode(ib, xy)
+def bounds_xy(o: np.ndarray, i: np.ndarray, rx: int, ry: int,
+              m_known: float, pk: float, dp: float, ml: float, me: float,
+              tlo_x: int, thi_x: int, tlo_y: int, thi_y: int,
+              use_moment: bool, grid_max: int):
+    """``(M, far, moment)`` for Out / In given as coordinate rows ``o`` /
+    ``i`` and the robot on ``(rx, ry)``: the trip matching (``m_known``
+    when ≥ 0), the far term of count_far (:func:`far_moves`) and the
+    moment bound (:func:`moment`, 0 when ``use_moment`` is false or
+    nothing is misplaced). Shared by both A* engines."""
     k = o.shape[0]
     m = m_known if m_known >= 0 else matching(o, i, pk + dp, ml)
     mis = np.empty((2 * k, 2), dtype=np.int64)
@@ -220,3 +217,15 @@ def state_bounds(ob: np.ndarray, ib: np.ndarray, xy: np.ndarray, rx: int,
                      thi_y - ry, k, i.shape[0], 0, pk, dp, ml, me, trav,
                      grid_max)
     return m, far, mom
+
+
+@njit(cache=True)
+def state_bounds(ob: np.ndarray, ib: np.ndarray, xy: np.ndarray, rx: int,
+                 ry: int, m_known: float, pk: float, dp: float, ml: float,
+                 me: float, tlo_x: int, thi_x: int, tlo_y: int, thi_y: int,
+                 use_moment: bool, grid_max: int):
+    """:func:`bounds_xy` for Out / In given as bitmask bytes ``ob`` /
+    ``ib`` over the cell coordinates ``xy``."""
+    return bounds_xy(_decode(ob, xy), _decode(ib, xy), rx, ry, m_known, pk,
+                     dp, ml, me, tlo_x, thi_x, tlo_y, thi_y, use_moment,
+                     grid_max)
