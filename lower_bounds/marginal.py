@@ -103,21 +103,10 @@ import numpy as np
 from instances.cost import CostModel
 from instances.geometry import Cell
 from instances.instance import Instance
+from instances.jit import njit
 from lower_bounds.moment import GRID_MAX
 from lower_bounds.moment_kernel import moment as _moment
 from lower_bounds.state import State, resolve
-
-try:
-    from numba import njit
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - numba is a dependency
-    HAVE_NUMBA = False
-
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
 
 #: Larger inputs are declined (the packed key's compositions hold 16).
 MAX_TILES = 16

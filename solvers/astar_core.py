@@ -70,10 +70,10 @@ import numpy as np
 from instances.cost import CostModel
 from instances.geometry import Cell, neighbours
 from instances.instance import Instance
+from instances.jit import HAVE_NUMBA, njit
 from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
 from lower_bounds.moment import GRID_MAX
 from solvers import astar_kernels as _k
-from solvers.astar_kernels import HAVE_NUMBA, njit
 
 _EPS = 1e-9
 MAX_CELLS = 200_000  # universe size above which the Python engine runs

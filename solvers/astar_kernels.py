@@ -14,27 +14,16 @@ elsewhere in the package, and the tests compare them on random inputs:
   :mod:`lower_bounds.moment_kernel` (``lower_bounds.marginal`` uses it
   too, and ``lower_bounds`` imports nothing of ``solvers``).
 
-Without numba (``HAVE_NUMBA`` false) the same functions run as plain
-Python: slower, same values.
+Without numba (``instances.jit.HAVE_NUMBA`` false) the same functions
+run as plain Python: slower, same values.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from instances.jit import njit
 from lower_bounds.moment_kernel import moment
-
-try:
-    from numba import njit
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - numba is a dependency
-    HAVE_NUMBA = False
-
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
 
 
 @njit(cache=True)

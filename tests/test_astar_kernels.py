@@ -9,6 +9,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 from instances.cost import CostModel
+from instances.jit import HAVE_NUMBA
 from lower_bounds.moment import moment_value, travel_moves
 from solvers import astar_kernels as K
 from solvers.astar import TripMetric
@@ -114,5 +115,5 @@ def test_state_bounds_decodes_masks() -> None:
 
 def test_numba_is_used() -> None:
     """The dependency is declared, so the kernels are compiled."""
-    assert K.HAVE_NUMBA
+    assert HAVE_NUMBA
     assert hasattr(K.moment, "signatures")
