@@ -374,10 +374,12 @@ def _w1(lo: int, cnt: np.ndarray, n: int, extra: int, tlo: int,
 
 
 @njit(cache=True)
-def _kh(rlo: int, rc: np.ndarray, rn: int, clo: int, cc: np.ndarray,
-        cn: int, x: int, y: int, k: int, trlo: int, trc: np.ndarray,
-        tclo: int, tcc: np.ndarray, me: float, ml: float, pk: float,
-        dp: float) -> float:
+def _kterms(rlo: int, rc: np.ndarray, rn: int, clo: int, cc: np.ndarray,
+            cn: int, x: int, y: int, k: int, trlo: int, trc: np.ndarray,
+            tclo: int, tcc: np.ndarray):
+    """``(W, a, b, trav)`` of :func:`_h_value` for one abstract state:
+    the earth-mover distance of the counts, the pickups and drops they
+    force, and the moves to the extreme rows and columns to change."""
     ex = x if k else -1
     ey = y if k else -1
     trn = trc.shape[0]
@@ -389,8 +391,17 @@ def _kh(rlo: int, rc: np.ndarray, rn: int, clo: int, cc: np.ndarray,
         trav += _travel_1d(y, rdl + 1, rdh - 1, trlo, trlo + trn - 1)
     if cdl <= cdh:
         trav += _travel_1d(x, cdl + 1, cdh - 1, tclo, tclo + tcn - 1)
-    return _h_value(wr + wc, max(pr, pc), max(nr, nc), k, trav, me, ml, pk,
-                    dp)
+    return wr + wc, max(pr, pc), max(nr, nc), trav
+
+
+@njit(cache=True)
+def _kh(rlo: int, rc: np.ndarray, rn: int, clo: int, cc: np.ndarray,
+        cn: int, x: int, y: int, k: int, trlo: int, trc: np.ndarray,
+        tclo: int, tcc: np.ndarray, me: float, ml: float, pk: float,
+        dp: float) -> float:
+    w, a, b, trav = _kterms(rlo, rc, rn, clo, cc, cn, x, y, k, trlo, trc,
+                            tclo, tcc)
+    return _h_value(w, a, b, k, trav, me, ml, pk, dp)
 
 
 @njit(cache=True)
@@ -450,29 +461,20 @@ def _kfull(rlo: int, rc: np.ndarray, rn: int, clo: int, cc: np.ndarray,
     abstraction (admissible there: see the module docstring), with the
     marginal heuristic as its trip term; evaluated when a state is
     popped, not when it is generated."""
-    ex = x if k else -1
-    ey = y if k else -1
+    w, a, b, trav = _kterms(rlo, rc, rn, clo, cc, cn, x, y, k, trlo, trc,
+                            tclo, tcc)
     trn = trc.shape[0]
     tcn = tcc.shape[0]
-    wr, pr, nr, rdl, rdh = _w1(rlo, rc, rn, ey, trlo, trc, trn)
-    wc, pc, nc, cdl, cdh = _w1(clo, cc, cn, ex, tclo, tcc, tcn)
-    trav = 0
-    if rdl <= rdh:
-        trav += _travel_1d(y, rdl + 1, rdh - 1, trlo, trlo + trn - 1)
-    if cdl <= cdh:
-        trav += _travel_1d(x, cdl + 1, cdh - 1, tclo, tclo + tcn - 1)
-    a = max(pr, pc)
-    b = max(nr, nc)
     sx = k * x
     for i in range(cn):
         sx += (clo + i) * cc[i]
     sy = k * y
     for i in range(rn):
         sy += (rlo + i) * rc[i]
-    ck = (tsx - sx, tsy - sy, wr + wc, a, b, k, trav, x, y)
+    ck = (tsx - sx, tsy - sy, w, a, b, k, trav, x, y)
     if ck in cache:
         return cache[ck]
-    tm = _h_value(wr + wc, a, b, k, 0, me, ml, pk, dp)
+    tm = _h_value(w, a, b, k, 0, me, ml, pk, dp)
     v = _moment(tm, tsx - sx, tsy - sy, tclo - x, tclo + tcn - 1 - x,
                 trlo - y, trlo + trn - 1 - y, a, b, k, pk, dp, ml, me,
                 trav, GRID_MAX)
