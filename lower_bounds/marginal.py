@@ -106,6 +106,7 @@ from instances.instance import Instance
 from instances.jit import njit
 from lower_bounds.moment import GRID_MAX
 from lower_bounds.moment_kernel import moment as _moment
+from lower_bounds.moment_kernel import travel_1d as _travel_1d
 from lower_bounds.state import State, resolve
 
 #: Larger inputs are declined (the packed key's compositions hold 16).
@@ -150,20 +151,6 @@ def _w1_py(lo: int, cnt: tuple[int, ...], extra: int | None, tlo: int,
         run += a.get(v, 0)
         s += abs(run)
     return s, pos, neg, dlo, dhi
-
-
-@njit(cache=True)
-def _travel_1d(r: int, lo: int, hi: int, e_lo: int, e_hi: int) -> int:
-    """Fewest unit steps from r that reach ``≤ lo`` and ``≥ hi`` (either
-    order) and end in ``[e_lo, e_hi]`` (as in :mod:`lower_bounds.moment`).
-    """
-    x1 = min(r, lo)
-    e = max(x1, hi)
-    a = (r - x1) + max(hi - x1, 0) + max(e_lo - e, 0) + max(e - e_hi, 0)
-    x2 = max(r, hi)
-    e = min(x2, lo)
-    b = (x2 - r) + max(x2 - lo, 0) + max(e_lo - e, 0) + max(e - e_hi, 0)
-    return min(a, b)
 
 
 @njit(cache=True)

@@ -1,4 +1,5 @@
-"""The moment bound as a compiled kernel (numba; plain Python without it).
+"""The moment bound and its 1-D travel term as compiled kernels (numba;
+plain Python without it).
 
 :func:`moment` is a transcription of :func:`lower_bounds.moment.moment_value`
 (same grid of stop gains, same relaxation of the two axes above
@@ -82,3 +83,17 @@ def moment(tm: float, X: int, Y: int, rxlo: int, rxhi: int, rylo: int,
     b = _grid_min(tm, X, Y, rxlo, rxhi, rylo, ryhi, False, True,
                   n_out, n_in, c, pk, dp, ml, me, trav)
     return max(a, b)
+
+
+@njit(cache=True)
+def travel_1d(r: int, lo: int, hi: int, e_lo: int, e_hi: int) -> int:
+    """Fewest unit steps from r that reach ``≤ lo`` and ``≥ hi`` (either
+    order) and end in ``[e_lo, e_hi]``: :func:`lower_bounds.moment.
+    _travel_1d` compiled (used by A*'s ``travel`` and by ``marginal``)."""
+    x1 = min(r, lo)
+    e = max(x1, hi)
+    a = (r - x1) + max(hi - x1, 0) + max(e_lo - e, 0) + max(e - e_hi, 0)
+    x2 = max(r, hi)
+    e = min(x2, lo)
+    b = (x2 - r) + max(x2 - lo, 0) + max(e_lo - e, 0) + max(e - e_hi, 0)
+    return min(a, b)

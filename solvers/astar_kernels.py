@@ -24,6 +24,7 @@ import numpy as np
 
 from instances.jit import njit
 from lower_bounds.moment_kernel import moment
+from lower_bounds.moment_kernel import travel_1d as _travel_1d
 
 
 @njit(cache=True)
@@ -120,17 +121,6 @@ def far_moves(mis: np.ndarray, rx: int, ry: int) -> int:
         if g0 > far:
             far = g0
     return far
-
-
-@njit(cache=True)
-def _travel_1d(r: int, lo: int, hi: int, e_lo: int, e_hi: int) -> int:
-    x1 = min(r, lo)
-    xe = max(x1, hi)
-    a = (r - x1) + max(hi - x1, 0) + max(e_lo - xe, 0) + max(xe - e_hi, 0)
-    x2 = max(r, hi)
-    xe = min(x2, lo)
-    b = (x2 - r) + max(x2 - lo, 0) + max(e_lo - xe, 0) + max(xe - e_hi, 0)
-    return min(a, b)
 
 
 @njit(cache=True)
