@@ -91,9 +91,16 @@ Pruning and guarantees
   optimal. The root bound also takes ``lower_bounds.best_lower_bound``
   when that package is importable (``root_bounds=True``).
 
-Incumbents: the cheaper of ``initial`` and GLC's schedule; with
-``weight = 1`` and a time limit, a weighted run (``warm_weight = 2``) gets
-``warm = 10 %`` of the limit first and its schedule seeds the exact run.
+Incumbents: the cheapest of ``initial``, GLC's and CH2C's schedules;
+with ``weight = 1`` and a time limit, a warm start gets ``warm = 10 %``
+of the limit first: half of it a weighted run (``warm_weight = 2``), the
+other half (``warm_lns``) large-neighbourhood search with exact A*
+windows on that run's schedule (:func:`solvers.lns.improve`). Its
+schedule seeds the exact run; on a timeout it is usually what is
+returned (n = 12, separated #0, #3 and two-bisector #1 of
+``bench_astar.py``: cost ÷ bound 1.15, 1.14, 1.17 instead of 1.29, 1.32,
+1.38 with the weighted run alone). When the exact run stops early (state
+limit), the time left goes to more windows.
 
 Measured (``benchmarks/bench_astar.py``, 60 s CPU per instance, 20
 instances per n). Python engine: every instance up to n = 8 proven
@@ -700,6 +707,21 @@ def _seed_schedule(instance: Instance, cost: CostModel,
     return c[1], c[2]
 
 
+def _polish(instance: Instance, cost: CostModel, sched: Schedule,
+            deadline: float, now: Any) -> tuple[Schedule, dict[str, Any]]:
+    """LNS windows (:func:`solvers.lns.improve`) on ``sched`` until
+    ``deadline``; the input schedule if anything goes wrong."""
+    from solvers.lns import improve
+
+    if now() >= deadline:
+        return sched, {}
+    try:
+        return improve(instance, sched, cost, deadline=deadline,
+                       window_time=0.5, clock=now)
+    except Exception:  # polishing must never stop the exact search
+        return sched, {}
+
+
 def _setup(s: _Search, sched: Schedule | None, sched_cost: float,
            upper: float | None) -> None:
     if sched is not None:
@@ -785,6 +807,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
           decay: float = 0.5, use_glc: bool = True, region: bool = True,
           clock: str = "wall", root_bounds: bool = True,
           warm: float = 0.1, warm_weight: float = 2.0,
+          warm_lns: float = 0.5,
           moment: bool = True, engine: str = "auto",
           **params: Any) -> Result:
     """Exact (``weight = 1``) or bounded-suboptimal A* scheduler.
@@ -823,6 +846,14 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         its schedule is only a seed, the proof comes from the exact run.
     warm_weight : float
         Weight of the warm-start run.
+    warm_lns : float
+        Share of the warm-start time given to large-neighbourhood search
+        (:func:`solvers.lns.improve`: exact A* on windows of consecutive
+        trips) on the weighted run's schedule, after that run. It only
+        improves the incumbent (a verified schedule, never the proof); on
+        n = 12 separated and two-bisector instances 3 s of it cut the
+        weighted run's cost by 10–15 %. Also used after an exact run that
+        stopped early on its state limit.
     root_bounds : bool
         Also take ``lower_bounds.best_lower_bound`` (when importable) as a
         bound at the root; it can only raise the reported lower bound.
@@ -850,7 +881,8 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     cost = cost or CostModel.unit()
     t0, p0 = time.perf_counter(), time.process_time()
     prm = dict(params, weight=weight, max_states=max_states, region=region,
-               clock=clock, warm=warm, moment=moment, engine=engine)
+               clock=clock, warm=warm, warm_lns=warm_lns, moment=moment,
+               engine=engine)
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}")
     name = instance.name
@@ -872,14 +904,17 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     if seed_sched is not None:
         seed_cost = verify(instance, seed_sched, cost).cost
     warm_cost = None
+    polish_meta: dict[str, Any] = {}
     wproved = False
     why = ""
     if (weight == 1 and warm > 0 and time_limit is not None
             and time_limit > 0):
         # Warm start: a short weighted run for a better incumbent (which
         # also tightens the proven region and the f >= UB pruning).
+        w_start = now()
+        w_end = w_start + warm * time_limit * (1.0 - min(warm_lns, 1.0))
         ws, _why = _new_search(engine, instance, cost, warm_weight, 1.0,
-                               max_states, now() + warm * time_limit,
+                               max_states, w_end,
                                region, moment, now, extra, seed_sched,
                                seed_cost, upper)
         wproved, _ = _safe_run(ws)
@@ -890,6 +925,16 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
             if wcost < seed_cost:
                 seed_sched, seed_cost = wsched, wcost
                 seed_src = f"warm w={warm_weight:g}"
+        if not wproved and warm_lns > 0 and seed_sched is not None:
+            ws = None  # free the weighted run's tables first
+            psched, pstats = _polish(instance, cost, seed_sched,
+                                     w_start + warm * time_limit, now)
+            polish_meta = {"polish_windows": pstats.get("windows", 0),
+                           "polish_cost": pstats.get("final_cost")}
+            pcost = verify(instance, psched, cost).cost
+            if pcost < seed_cost:
+                seed_sched, seed_cost = psched, pcost
+                seed_src += " + lns windows"
     if wproved:
         # The weighted run exhausted everything below its incumbent (with
         # re-opening): that is a proof as well.
@@ -914,6 +959,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         "warm_cost": warm_cost,
         "region_slack": (None if s.region_slack == math.inf
                          else s.region_slack),
+        **polish_meta,
     }
     if why:
         meta["engine_fallback"] = why
@@ -929,6 +975,14 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         return Result("astar", name, Status.INFEASIBLE, None,
                       params=prm, meta=meta)
     meta["reason"] = s.stop_reason
+    if (sched is not None and warm_lns > 0 and deadline is not None
+            and deadline - now() > 1.0):
+        # Stopped early (state limit): the time left polishes the schedule.
+        psched, pstats = _polish(instance, cost, sched, deadline, now)
+        if verify(instance, psched, cost).cost < verify(
+                instance, sched, cost).cost:
+            sched = psched
+        meta["late_polish_windows"] = pstats.get("windows", 0)
     if sched is not None:
         c = verify(instance, sched, cost).cost
         meta["certified_ratio"] = c / lb if lb > 0 else None

@@ -124,7 +124,8 @@ def improve(instance: Instance, schedule: Schedule, cost: CostModel, *,
         (b_i, c_i, r_i), (b_j, c_j, r_j) = bounds[i], bounds[i + w]
         window = Schedule(r_i, tuple(ops[b_i:b_j])).trimmed()
         try:
-            sub_inst = Instance(c_i, c_j, r_i, name="lns-window")
+            sub_inst = Instance(c_i, c_j, r_i, name="lns-window",
+                                obstacles=instance.obstacles)
         except InstanceError:
             fails[w] += 1
             continue

@@ -118,6 +118,45 @@ def test_warm_start_keeps_exactness() -> None:
         assert res.status is Status.OPTIMAL and res.cost == opt
 
 
+def test_polish_improves_a_poor_incumbent() -> None:
+    # The warm start's LNS windows (astar._polish) turn CH2C's schedule
+    # into a strictly cheaper valid one and never into a worse one.
+    import time
+
+    from heuristics.ch2c import ch2c
+    from solvers.astar import _polish
+
+    rng = random.Random(12)
+    gained = 0
+    for i in range(6):
+        inst = random_instance(6, rng, KINDS[i % 3])
+        base = ch2c(inst, cost=CostModel.unit()).schedule
+        assert base is not None
+        c0 = verify(inst, base, CostModel.unit()).cost
+        new, stats = _polish(inst, CostModel.unit(), base,
+                             time.perf_counter() + 2.0, time.perf_counter)
+        v = verify(inst, new, CostModel.unit())
+        assert v.ok and v.cost <= c0
+        assert stats["windows"] > 0
+        gained += v.cost < c0
+    assert gained >= 4
+
+
+def test_warm_lns_keeps_exactness_and_tolerates_no_time() -> None:
+    rng = random.Random(21)
+    for i in range(8):
+        inst = random_instance(rng.randint(3, 6), rng, KINDS[i % 3])
+        opt = bfs_optimum(inst, max_states=3_000_000)
+        for wl in (0.0, 1.0):
+            res = solve(inst, "astar", time_limit=30.0, warm=0.3,
+                        warm_lns=wl)
+            assert res.status is Status.OPTIMAL and res.cost == opt
+    # A zero time limit leaves no time to polish: still a valid answer.
+    res = solve(inst, "astar", time_limit=0.0, warm_lns=1.0)
+    assert res.status in (Status.TIMEOUT, Status.OPTIMAL)
+    assert res.lower_bound is None or res.lower_bound <= opt + 1e-9
+
+
 def test_limits_give_valid_bound_and_schedule() -> None:
     rng = random.Random(8)
     for i in range(6):
