@@ -108,8 +108,9 @@ instances per n). Python engine: every instance up to n = 8 proven
 two-bisector one. Compiled engine: n = 8 20/20 (median 0.6 s, max
 5.5 s), n = 10 20/20 (median 8.7 s, max 48 s), n = 12 6/20 (the overlap
 ones; the others stop at 4 M states or 60 s with UB/LB 1.32 on average;
-with 12 M states 1 of the 7 separated ones more). At n ≥ 12 the moment
-kernel (40–50 µs per call at n = 12) takes most of the time.
+with 12 M states 1 of the 7 separated ones more). The moment kernel's
+grid scan is pruned exactly (5× faster per call at n = 12, the exact
+phase 15–20 % faster at n = 10).
 The heuristic ignores the empty walks back between trips, the dominant
 part of OPT − h on separated and two-bisector instances, so the search
 is exponential in that gap.

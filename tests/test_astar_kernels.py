@@ -85,6 +85,26 @@ def test_moment_equals_reference(cost: CostModel) -> None:
         assert got == pytest.approx(ref, abs=1e-9)
 
 
+@pytest.mark.parametrize("cost", COSTS)
+def test_pruned_grid_scan_equals_full_scan(cost: CostModel) -> None:
+    # moment_kernel._grid_min skips rows and points by valid floors; its
+    # minimum must be exactly the full scan's, for both relaxed axes too.
+    from lower_bounds import moment_kernel as MK
+
+    rng = random.Random(17)
+    for trial in range(1500):
+        tm = rng.uniform(0, 150) if trial % 2 else float(rng.randint(0, 150))
+        X, Y = rng.randint(-70, 70), rng.randint(-70, 70)
+        lo, hi = sorted((rng.randint(-25, 25), rng.randint(-25, 25)))
+        lo2, hi2 = sorted((rng.randint(-25, 25), rng.randint(-25, 25)))
+        ux, uy = [(True, True), (True, False), (False, True)][trial % 3]
+        args = (tm, X, Y, lo, hi, lo2, hi2, ux, uy, rng.randint(0, 12),
+                rng.randint(0, 13), rng.randint(0, 1), cost.pickup,
+                cost.dropoff, cost.move_loaded, cost.move_empty,
+                rng.randint(0, 30))
+        assert MK._grid_min(*args) == MK._grid_min_full(*args), args
+
+
 def test_state_bounds_decodes_masks() -> None:
     rng = random.Random(4)
     cost = CostModel.unit()
