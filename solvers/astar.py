@@ -976,9 +976,11 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         return Result("astar", name, Status.INFEASIBLE, None,
                       params=prm, meta=meta)
     meta["reason"] = s.stop_reason
-    if (sched is not None and warm_lns > 0 and deadline is not None
+    if (sched is not None and warm > 0 and warm_lns > 0
+            and weight == 1 and deadline is not None
             and deadline - now() > 1.0):
-        # Stopped early (state limit): the time left polishes the schedule.
+        # Stopped early (state limit): the time left polishes the schedule
+        # (not in LNS windows, which call A* with warm = 0).
         psched, pstats = _polish(instance, cost, sched, deadline, now)
         if verify(instance, psched, cost).cost < verify(
                 instance, sched, cost).cost:
