@@ -72,6 +72,8 @@ def frontier(args: argparse.Namespace) -> None:
     for n in args.ns:
         rows = []
         for i, inst in enumerate(instances(n, args.count, args.seed)):
+            if args.only is not None and i not in args.only:
+                continue
             t = time.process_time()
             w = time.perf_counter()
             res = solve(inst, "astar", time_limit=args.time_limit,
@@ -193,6 +195,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--decay", type=float, default=0.5)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--verbose", action="store_true")
+    ap.add_argument("--only", nargs="+", type=int, default=None,
+                    help="frontier: only these instance indices (0-based "
+                    "within each n; the families cycle separated, "
+                    "two-bisector, overlap)")
     args = ap.parse_args(argv)
     print(f"# bench_astar {' '.join(argv or sys.argv[1:])}")
     for sec in args.sections:
