@@ -1,25 +1,35 @@
 """The ``tilemover`` command line (MODEL.md §4).
 
 Exit codes: 0 success (``optimal``/``feasible``, or ``timeout`` with a
-schedule), 1 invalid schedule (``verify``), 2 bad input, 3 ``failed`` or
-``timeout`` without a schedule, 4 ``infeasible``.
+schedule), 1 invalid schedule (``verify``), 2 bad input (including bad
+options and unusable output paths), 3 ``failed`` or ``timeout`` without a
+schedule, 4 ``infeasible``, 70 an internal error outside ``solve``. Every
+error is one line on stderr (``TILEMOVER_DEBUG=1`` shows the traceback).
+An algorithm that raises is reported as ``failed`` (exit 3) with the
+exception in ``meta.reason``, so ``solve`` always writes a schedule file
+once its inputs were accepted; nothing is written on bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
+import math
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from instances.cost import CostModel
 from instances.instance import Instance, InstanceError
 
 EXIT_OK, EXIT_INVALID, EXIT_BAD_INPUT, EXIT_NO_SCHEDULE, EXIT_INFEASIBLE = (
     0, 1, 2, 3, 4)
+EXIT_INTERNAL = 70
+#: ``show`` refuses ASCII maps larger than this many cells.
+MAX_ASCII_CELLS = 4_000_000
 
 
 class CLIError(Exception):
@@ -63,8 +73,97 @@ def _params(items: Sequence[str] | None) -> dict[str, Any]:
     return out
 
 
+def _seconds(text: str) -> float | None:
+    """argparse type of time limits: seconds >= 0; ``inf`` means none."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected seconds, got {text!r}") from None
+    if math.isnan(v) or v < 0:
+        raise argparse.ArgumentTypeError(
+            f"expected seconds >= 0, got {text!r}")
+    return None if math.isinf(v) else v
+
+
+def _tsp_seconds(text: str) -> float:
+    """Like :func:`_seconds` for CP-SAT limits (``inf``: 10**9 s)."""
+    v = _seconds(text)
+    return 1e9 if v is None else v
+
+
+def _check_output(path: str | None) -> None:
+    """Fail early (before any solving) on an output path that cannot be
+    written; missing parent directories are created."""
+    if not path:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise CLIError(f"{path}: output path is a directory")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CLIError(f"{path}: cannot create the output directory "
+                       f"({e.strerror or e})") from None
+    if not os.access(p.parent, os.W_OK | os.X_OK):
+        raise CLIError(f"{path}: output directory is not writable")
+
+
+def _check_params(fn: Any, params: dict[str, Any], algorithm: str) -> None:
+    """Reject parameters that ``fn`` does not take (one-line error)."""
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):
+        return
+    ps = sig.parameters.values()
+    if any(p.kind is p.VAR_KEYWORD for p in ps):
+        return
+    known = {p.name for p in ps if p.kind is p.KEYWORD_ONLY} - {
+        "cost", "time_limit", "seed"}
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise CLIError(f"unknown parameter(s) {', '.join(unknown)} for "
+                       f"{algorithm}; it takes {', '.join(sorted(known))}")
+
+
+def _crashed(inst: Instance, algorithm: str, e: BaseException,
+             params: dict[str, Any]):
+    """A ``failed`` result for an algorithm that raised."""
+    from instances.result import Result, Status
+
+    if os.environ.get("TILEMOVER_DEBUG"):
+        raise e
+    msg = " ".join(str(e).split())[:300]
+    return Result(algorithm, inst.name, Status.FAILED, params=dict(params),
+                  meta={"reason": f"internal error: {type(e).__name__}: "
+                                  f"{msg}"})
+
+
+def _bille_trivial(inst: Instance, algorithm: str, cost: CostModel,
+                   seed: int, params: dict[str, Any]):
+    """Bill-E runs on the model's trivial cases (S = T: the empty
+    sequence, optimal; n = 1 with S ≠ T: infeasible), answered without
+    the gait planners (which do not handle them)."""
+    from instances import bille
+    from solvers.registry import solve
+
+    res = solve(inst, algorithm, cost=cost, seed=seed, **params)
+    res.meta["robot"] = "bille"
+    if res.schedule is not None:
+        try:
+            pose = bille.default_pose(inst)
+        except InstanceError:  # n = 1: both feet on the one tile, idle
+            pose = bille.Pose(inst.robot, inst.robot)
+        res.meta["bille"] = bille.to_dict(pose, [])
+    return res
+
+
 def _print_json(obj: Any) -> None:
-    sys.stdout.write(json.dumps(obj, indent=2, default=str) + "\n")
+    """Standard JSON on stdout (non-finite numbers as ``null``)."""
+    from instances.io import json_safe
+
+    sys.stdout.write(json.dumps(json_safe(obj), indent=2, default=str)
+                     + "\n")
 
 
 # ------------------------------------------------------------ commands
@@ -119,21 +218,37 @@ def cmd_solve(a: argparse.Namespace) -> int:
     if a.algorithm not in ALGORITHMS:
         raise CLIError(f"unknown algorithm {a.algorithm!r}; choose from "
                        f"{', '.join(ALGORITHMS)}")
-    if a.robot == "bille":
-        from solvers.bille_solve import solve_bille
+    try:
+        fn = ALGORITHMS[a.algorithm].load()
+    except (ImportError, AttributeError) as e:
+        raise CLIError(f"algorithm {a.algorithm!r} is not available: "
+                       f"{e}") from None
+    if a.robot != "bille":
+        _check_params(fn, params, a.algorithm)
+    _check_output(a.output)
+    try:
+        if a.robot == "bille" and (inst.start == inst.target
+                                   or not inst.feasible_trivially):
+            res = _bille_trivial(inst, a.algorithm, cost, a.seed, params)
+        elif a.robot == "bille":
+            from solvers.bille_solve import solve_bille
 
-        res = solve_bille(inst, a.algorithm, cost=cost,
-                          time_limit=a.time_limit, seed=a.seed,
-                          rules=_rules(a), **params)
-    else:
-        try:
+            res = solve_bille(inst, a.algorithm, cost=cost,
+                              time_limit=a.time_limit, seed=a.seed,
+                              rules=_rules(a), **params)
+        else:
             res = solve(inst, a.algorithm, cost=cost,
                         time_limit=a.time_limit, seed=a.seed, **params)
-        except (ImportError, AttributeError) as e:
-            raise CLIError(f"algorithm {a.algorithm!r} is not available: "
-                           f"{e}") from None
-        except TypeError as e:
-            raise CLIError(f"bad parameter for {a.algorithm}: {e}") from None
+    except KeyboardInterrupt:
+        raise
+    except (TypeError, ValueError) as e:
+        if not params or os.environ.get("TILEMOVER_DEBUG"):
+            res = _crashed(inst, a.algorithm, e, params)
+        else:  # most likely a bad --param value
+            raise CLIError(f"bad parameter for {a.algorithm}: "
+                           f"{' '.join(str(e).split())}") from None
+    except Exception as e:  # never a traceback; report as failed
+        res = _crashed(inst, a.algorithm, e, params)
     text = schedule_to_json(res, inst)
     if a.output:
         write_atomic(a.output, text)
@@ -179,10 +294,19 @@ def _verify_bille(inst: Instance, path: str, rules) -> int:
     from instances.io import _load_json, _read_text
 
     d = _load_json(_read_text(path), path)
-    if not isinstance(d, dict) or "bille" not in d:
+    if isinstance(d, dict) and "bille" not in d and d.get("operations") == []:
+        # A run without a schedule (failed, infeasible): the empty
+        # sequence from the instance's pose, which verifies iff S = T.
+        try:
+            pose = bille.default_pose(inst)
+        except InstanceError:
+            pose = bille.Pose(inst.robot, inst.robot)
+        prims: list[str] = []
+    elif not isinstance(d, dict) or "bille" not in d:
         raise CLIError(f"{path}: no 'bille' block (run solve --robot "
                        "bille)")
-    pose, prims = bille.from_dict(d["bille"])
+    else:
+        pose, prims = bille.from_dict(d["bille"])
     v = bille.verify_gait(inst, pose.back, pose.front, prims, rules)
     _print_json(v.to_dict())
     if not v.ok:
@@ -243,6 +367,12 @@ def cmd_show(a: argparse.Namespace) -> int:
         plots.save(inst, sched, a.output, pose=pose)
         print(f"wrote {a.output}", file=sys.stderr)
         return EXIT_OK
+    cells = inst.start | inst.target | inst.obstacles
+    w = max(c[0] for c in cells) - min(c[0] for c in cells) + 1
+    h = max(c[1] for c in cells) - min(c[1] for c in cells) + 1
+    if w * h > MAX_ASCII_CELLS:
+        raise CLIError(f"{a.instance}: a {w} x {h} map is too large for "
+                       "ASCII; use -o FILE.png")
     name = inst.name or Path(a.instance).stem
     print(f"{name}: n = {inst.n}, robot at {list(inst.robot)}")
     if pose is not None:
@@ -317,8 +447,18 @@ def cmd_demo(a: argparse.Namespace) -> int:
 
 
 # ------------------------------------------------------------ parser
+class _Parser(argparse.ArgumentParser):
+    """argparse with MODEL.md §4's one-line errors (exit 2, no usage
+    block; ``--help`` still prints the usage)."""
+
+    def error(self, message: str) -> NoReturn:
+        msg = " ".join(message.split())
+        self.exit(EXIT_BAD_INPUT,
+                  f"{self.prog}: error: {msg} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="tilemover",
         description="Reconfigure connected tile arrangements with a single "
                     "robot: generate, solve, verify, bound, show.")
@@ -360,7 +500,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("solve", help="run an algorithm, write a schedule")
     add_instance(s)
     s.add_argument("--algorithm", "-a", required=True)
-    s.add_argument("--time-limit", type=float)
+    s.add_argument("--time-limit", type=_seconds,
+                   help="seconds (>= 0; inf for none)")
     s.add_argument("--cost", help="unit | lambda=L | pickup=K | "
                                   "move_empty=a,move_loaded=b,pickup=c,"
                                   "dropoff=d")
@@ -386,7 +527,7 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bound", help="lower bounds and the TSP baseline")
     add_instance(b)
     b.add_argument("--cost")
-    b.add_argument("--tsp-time-limit", type=float, default=10.0)
+    b.add_argument("--tsp-time-limit", type=_tsp_seconds, default=10.0)
     b.set_defaults(func=cmd_bound)
 
     sh = sub.add_parser("show", help="ASCII map, or a picture with -o")
@@ -417,11 +558,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--param", action="append",
                    metavar="ALG:KEY=VALUE")
     r.add_argument("--seeds", type=int, nargs="+", default=[0])
-    r.add_argument("--time-limit", type=float)
+    r.add_argument("--time-limit", type=_seconds)
     r.add_argument("--limit", type=int, help="first N instances per set")
     r.add_argument("--tsp", action="store_true",
                    help="also compute the paper's TSP baseline per row")
-    r.add_argument("--tsp-time-limit", type=float, default=10.0)
+    r.add_argument("--tsp-time-limit", type=_tsp_seconds, default=10.0)
     r.add_argument("--no-bounds", action="store_true")
     add_parallel(r)
     r.add_argument("-o", "--output", required=True,
@@ -433,7 +574,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="small subset, a few minutes")
     rp.add_argument("--limit", type=int,
                     help="instances per set (default: all, or 25 quick)")
-    rp.add_argument("--tsp-time-limit", type=float, default=10.0,
+    rp.add_argument("--tsp-time-limit", type=_tsp_seconds, default=10.0,
                     help="CP-SAT seconds per TSP baseline (gap recorded)")
     add_parallel(rp)
     rp.add_argument("-o", "--output", required=True, help="directory")
@@ -445,7 +586,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--index", type=int,
                    help="instance of the set (default: the first with "
                         "n <= 40)")
-    d.add_argument("--time-limit", type=float, default=10.0)
+    d.add_argument("--time-limit", type=_tsp_seconds, default=10.0)
     d.set_defaults(func=cmd_demo)
     return p
 
@@ -464,9 +605,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         msg = " ".join(str(e).split())
         print(f"tilemover: error: {msg}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OSError as e:  # unwritable output, broken pipe, ...
+        if os.environ.get("TILEMOVER_DEBUG"):
+            raise
+        where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"tilemover: error: {where}{e.strerror or e}",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("tilemover: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:
+        if os.environ.get("TILEMOVER_DEBUG"):
+            raise
+        msg = " ".join(str(e).split())[:300]
+        print(f"tilemover: internal error: {type(e).__name__}: {msg}",
+              file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ never leaves a half-written file.
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from collections.abc import Iterable, Iterator
@@ -26,11 +27,16 @@ def _load_json(text: str, where: str) -> Any:
     except json.JSONDecodeError as e:
         raise InstanceError(f"{where}: malformed JSON ({e.msg} at line "
                             f"{e.lineno} column {e.colno})") from None
+    except RecursionError:
+        raise InstanceError(f"{where}: malformed JSON (nested too "
+                            "deeply)") from None
 
 
 def _read_text(path: str | os.PathLike) -> str:
+    """The file's text; UTF-8, with a leading byte-order mark ignored
+    (Windows editors write one)."""
     try:
-        return Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise InstanceError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as e:
@@ -69,10 +75,29 @@ def instance_to_json(inst: Instance) -> str:
     return json.dumps(inst.to_dict(), separators=(",", ":"))
 
 
+_MAP_CHARS = frozenset(".SBTR#\n\r\t ")
+
+
+def is_ascii_map(text: str) -> bool:
+    """Does ``text`` look like a MODEL.md §3 ASCII map (only map
+    characters, starting with one) rather than JSON?"""
+    head = text.lstrip()
+    return bool(head) and head[0] in "SBTR.#" and set(text) <= _MAP_CHARS
+
+
 def read_instance(path: str | os.PathLike) -> Instance:
     """Read one instance from a ``.json`` file (or the only line of a
-    ``.jsonl`` file)."""
+    ``.jsonl`` file, or an ASCII map of MODEL.md §3: ``.`` empty, ``S``,
+    ``T``, ``B`` both, ``R`` the robot on a start cell, ``#`` obstacle;
+    see :func:`instances.ascii.parse`)."""
     text = _read_text(path)
+    if is_ascii_map(text):
+        from instances.ascii import parse
+
+        try:
+            return parse(text, Path(path).stem)
+        except InstanceError as e:
+            raise InstanceError(f"{path}: {e}") from None
     if str(path).endswith(".jsonl"):
         insts = list(iter_instance_lines(text, str(path)))
         if len(insts) != 1:
@@ -175,10 +200,33 @@ def result_to_dict(res: Result, instance: Instance | None = None) -> dict:
     return d
 
 
+def json_safe(obj: Any) -> Any:
+    """``obj`` with every NaN or infinite float replaced by ``None``, and
+    tuples/sets/numpy scalars made plain, so that ``json.dumps(...,
+    allow_nan=False)`` writes standard JSON (RFC 8259 has no ``NaN`` or
+    ``Infinity``; a solver's ``meta`` may hold ``-inf`` bounds)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k if isinstance(k, str) else str(k): json_safe(v)
+                for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, set, frozenset)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, Status):
+        return obj.value
+    if obj is None or isinstance(obj, (str, int)):
+        return obj
+    if hasattr(obj, "item"):  # numpy scalar
+        return json_safe(obj.item())
+    return obj
+
+
 def schedule_to_json(res: Result, instance: Instance | None = None) -> str:
-    d = result_to_dict(res, instance)
+    """The schedule file's text: standard JSON (non-finite numbers become
+    ``null``), operations on one line."""
+    d = json_safe(result_to_dict(res, instance))
     ops = d.pop("operations")
-    body = json.dumps(d, default=_json_default)
+    body = json.dumps(d, default=_json_default, allow_nan=False)
     # Keep one operation per line-ish compactness: operations inline.
     ops_text = json.dumps(ops, separators=(",", ":"))
     return body[:-1] + ', "operations": ' + ops_text + "}\n"
