@@ -115,6 +115,9 @@ MAX_TILES = 16
 BUDGET = 200_000
 #: Coordinates are shifted into [0, WINDOW) for the packed key.
 WINDOW = 128
+#: Expansion budget of the pure-Python fallback for inputs spread wider
+#: than the packed key's window.
+SPREAD_BUDGET = 2_000
 
 _A, _B, _L, _R = 1, 2, 4, 8
 # Sides: (bit, dx, dy, opposite bit).
@@ -609,8 +612,12 @@ def marginal_optimum(tiles: frozenset[Cell], robot: Cell, carrying: bool,
     ox = (min(xs) + max(xs)) // 2 - WINDOW // 2
     oy = (min(ys) + max(ys)) // 2 - WINDOW // 2
     if max(xs) - min(xs) > WINDOW - 8 or max(ys) - min(ys) > WINDOW - 8:
-        # Too spread for the packed key: fall back to the reference.
-        return marginal_py(tiles, robot, carrying, target, cost, budget)
+        # Too spread for the packed key: fall back to the reference, with
+        # at most SPREAD_BUDGET expansions (its frontier minimum is still
+        # a valid bound; the full budget took ~30 s in pure Python on a
+        # 4-tile instance spread over 1,000 cells, 2,000 take ~1 s).
+        return marginal_py(tiles, robot, carrying, target, cost,
+                           min(budget, SPREAD_BUDGET))
     rlo, rc = _hist(c[1] - oy for c in tiles)
     clo, cc = _hist(c[0] - ox for c in tiles)
     trlo, trc = _hist(c[1] - oy for c in target)

@@ -677,7 +677,8 @@ def _lvec(d: np.ndarray, pd: float, ml: float) -> np.ndarray:
 
 
 def region_cells(instance: Instance, cost: CostModel, slack: float,
-                 ub: float, max_cells: int
+                 ub: float, max_cells: int, deadline: float | None = None,
+                 clock: Any = None
                  ) -> tuple[list[Cell], np.ndarray] | None:
     """The cells with ``excess(v) <= slack`` connected to ``S ∪ T``
     through such cells (obstacles excluded), in flood order, with their
@@ -686,7 +687,9 @@ def region_cells(instance: Instance, cost: CostModel, slack: float,
     With ``mm = min(me, ml) > 0`` also only the cells within
     ``⌊ub / mm⌋ + 1`` of the robot: a plan of cost ``≤ ub`` makes at most
     ``ub / mm`` moves and drops next to the robot (this bounds the region
-    when ``pk + dp`` is small and the excess test is weak)."""
+    when ``pk + dp`` is small and the excess test is weak). Also ``None``
+    once ``clock()`` passes ``deadline`` (checked per layer above 5,000
+    cells: smaller regions are cheap to finish)."""
     pd, ml = cost.pickup + cost.dropoff, cost.move_loaded
     mm = min(cost.move_empty, cost.move_loaded)
     rad = math.floor(ub / mm + _EPS) + 1 if mm > 0 else None
@@ -701,6 +704,9 @@ def region_cells(instance: Instance, cost: CostModel, slack: float,
     excess = [0.0] * len(cells)
     layer = list(cells)
     while layer:
+        if (deadline is not None and clock is not None
+                and len(cells) > 5_000 and clock() > deadline):
+            return None
         cand = []
         for c in layer:
             for x in neighbours(c):
@@ -814,9 +820,14 @@ class CoreSearch:
         ms = float(_k.matching(out.reshape(-1, 2), inn.reshape(-1, 2),
                                c.pickup + c.dropoff, c.move_loaded))
         slack = self.UB - ms
-        reg = region_cells(inst, c, slack, self.UB, self.max_cells)
+        clock = getattr(self, "clock", None)
+        reg = region_cells(inst, c, slack, self.UB, self.max_cells,
+                           self.deadline, clock)
         if reg is None:
-            self.fit_reason = "region too large"
+            late = (self.deadline is not None and clock is not None
+                    and clock() > self.deadline)
+            self.fit_reason = ("time limit while building the region"
+                               if late else "region too large")
             return False
         cells, exc = reg
         if inst.robot not in inst.start:
