@@ -7,8 +7,9 @@ plain Python without it).
 Used by exact A*'s heuristic (:mod:`solvers.astar_kernels`) and by the
 marginal bound (:mod:`lower_bounds.marginal`).
 
-The grid scan is pruned exactly (:func:`_grid_min`; the full scan is kept
-as :func:`_grid_min_full`, and the tests check them equal). On the states
+The grid scan is pruned exactly (:func:`_grid_min`; the tests check it
+against the full scan of :func:`lower_bounds.moment.moment_value`). On the
+states
 an A* search evaluates (n = 12, ``bench_astar.py`` separated #0 and
 two-bisector #1, 3,623 and 793 recorded calls) it takes 3.1 and 15.8 µs
 per call instead of 16.5 and 70.4 µs; the exact A* phase on n = 10
@@ -101,7 +102,7 @@ def _grid_min(tm: float, X: int, Y: int, rxlo: int, rxhi: int, rylo: int,
     point is evaluated only when its cheap floor ``max(tm, hand + ml·F)
     + me·e`` is below the best. Both floors are ≤ the point values they
     skip, so the minimum is the full scan's (the tests compare it with
-    :func:`lower_bounds.moment.moment_value`)."""
+    :func:`lower_bounds.moment.moment_value`, which scans every point)."""
     gx_lo, gx_hi = (min(0, X, X - rxhi), max(0, X, X - rxlo)) if use_x \
         else (0, 0)
     gy_lo, gy_hi = (min(0, Y, Y - ryhi), max(0, Y, Y - rylo)) if use_y \
@@ -134,30 +135,6 @@ def _grid_min(tm: float, X: int, Y: int, rxlo: int, rxhi: int, rylo: int,
             if cheap >= best:
                 continue
             v = _point(tm, ax, ay, F, e, base_p, c, pk, dp, ml, me, trav)
-            if v < best:
-                best = v
-    return best
-
-
-@njit(cache=True)
-def _grid_min_full(tm: float, X: int, Y: int, rxlo: int, rxhi: int,
-                   rylo: int, ryhi: int, use_x: bool, use_y: bool,
-                   n_out: int, n_in: int, c: int, pk: float, dp: float,
-                   ml: float, me: float, trav: int) -> float:
-    """The plain full scan of the grid (what :func:`_grid_min` prunes;
-    kept for the tests and the benchmark)."""
-    gx_lo, gx_hi = (min(0, X, X - rxhi), max(0, X, X - rxlo)) if use_x \
-        else (0, 0)
-    gy_lo, gy_hi = (min(0, Y, Y - ryhi), max(0, Y, Y - rylo)) if use_y \
-        else (0, 0)
-    base_p = max(n_out, n_in - c, 0)
-    best = np.inf
-    for gx in range(gx_lo, gx_hi + 1):
-        Fx, ex = _axis(X, rxlo, rxhi, use_x, gx)
-        for gy in range(gy_lo, gy_hi + 1):
-            Fy, ey = _axis(Y, rylo, ryhi, use_y, gy)
-            v = _point(tm, abs(gx), abs(gy), Fx + Fy, ex + ey, base_p, c,
-                       pk, dp, ml, me, trav)
             if v < best:
                 best = v
     return best

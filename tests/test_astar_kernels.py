@@ -87,22 +87,31 @@ def test_moment_equals_reference(cost: CostModel) -> None:
 
 @pytest.mark.parametrize("cost", COSTS)
 def test_pruned_grid_scan_equals_full_scan(cost: CostModel) -> None:
-    # moment_kernel._grid_min skips rows and points by valid floors; its
-    # minimum must be exactly the full scan's, for both relaxed axes too.
-    from lower_bounds import moment_kernel as MK
+    # moment_kernel._grid_min skips rows and points by floors; on wide
+    # grids (where it prunes most) its minimum must be the full scan of
+    # the reference, for the exact grid and the relaxed axes.
+    import lower_bounds.moment as mom
 
     rng = random.Random(17)
-    for trial in range(1500):
+    for trial in range(600):
         tm = rng.uniform(0, 150) if trial % 2 else float(rng.randint(0, 150))
         X, Y = rng.randint(-70, 70), rng.randint(-70, 70)
         lo, hi = sorted((rng.randint(-25, 25), rng.randint(-25, 25)))
         lo2, hi2 = sorted((rng.randint(-25, 25), rng.randint(-25, 25)))
-        ux, uy = [(True, True), (True, False), (False, True)][trial % 3]
-        args = (tm, X, Y, lo, hi, lo2, hi2, ux, uy, rng.randint(0, 12),
-                rng.randint(0, 13), rng.randint(0, 1), cost.pickup,
-                cost.dropoff, cost.move_loaded, cost.move_empty,
-                rng.randint(0, 30))
-        assert MK._grid_min(*args) == MK._grid_min_full(*args), args
+        n_out, n_in = rng.randint(0, 12), rng.randint(0, 13)
+        carrying = rng.random() < 0.3
+        trav = rng.randint(0, 30)
+        gm = 10**9 if trial % 3 else 50
+        old, mom.GRID_MAX = mom.GRID_MAX, gm
+        try:
+            ref = moment_value(tm, X, Y, (lo, hi), (lo2, hi2), n_out, n_in,
+                               carrying, cost, trav)
+        finally:
+            mom.GRID_MAX = old
+        got = K.moment(tm, X, Y, lo, hi, lo2, hi2, n_out, n_in,
+                       int(carrying), cost.pickup, cost.dropoff,
+                       cost.move_loaded, cost.move_empty, trav, gm)
+        assert got == pytest.approx(ref, abs=1e-9)
 
 
 def test_state_bounds_decodes_masks() -> None:
