@@ -139,25 +139,6 @@ def _crashed(inst: Instance, algorithm: str, e: BaseException,
                                   f"{msg}"})
 
 
-def _bille_trivial(inst: Instance, algorithm: str, cost: CostModel,
-                   seed: int, params: dict[str, Any]):
-    """Bill-E runs on the model's trivial cases (S = T: the empty
-    sequence, optimal; n = 1 with S ≠ T: infeasible), answered without
-    the gait planners (which do not handle them)."""
-    from instances import bille
-    from solvers.registry import solve
-
-    res = solve(inst, algorithm, cost=cost, seed=seed, **params)
-    res.meta["robot"] = "bille"
-    if res.schedule is not None:
-        try:
-            pose = bille.default_pose(inst)
-        except InstanceError:  # n = 1: both feet on the one tile, idle
-            pose = bille.Pose(inst.robot, inst.robot)
-        res.meta["bille"] = bille.to_dict(pose, [])
-    return res
-
-
 def _print_json(obj: Any) -> None:
     """Standard JSON on stdout (non-finite numbers as ``null``)."""
     from instances.io import json_safe
@@ -227,10 +208,7 @@ def cmd_solve(a: argparse.Namespace) -> int:
         _check_params(fn, params, a.algorithm)
     _check_output(a.output)
     try:
-        if a.robot == "bille" and (inst.start == inst.target
-                                   or not inst.feasible_trivially):
-            res = _bille_trivial(inst, a.algorithm, cost, a.seed, params)
-        elif a.robot == "bille":
+        if a.robot == "bille":
             from solvers.bille_solve import solve_bille
 
             res = solve_bille(inst, a.algorithm, cost=cost,

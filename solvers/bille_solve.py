@@ -25,7 +25,7 @@ from typing import Any
 
 from instances import bille
 from instances.cost import CostModel
-from instances.instance import Instance
+from instances.instance import Instance, InstanceError
 from instances.result import Result, Status
 from instances.schedule import Schedule
 from instances.verify import verify
@@ -45,6 +45,25 @@ def _abstract_for_trips(instance: Instance, trips) -> Schedule | None:
     return s if verify(instance, s).ok else None
 
 
+def _trivial(instance: Instance, algorithm: str, cost: CostModel | None,
+             seed: int, params: dict[str, Any]) -> Result:
+    """The model's trivial cases (S = T: the empty sequence, optimal;
+    n = 1 with S ≠ T: infeasible), answered by the registry without the
+    gait planners (which do not handle them), with an empty primitive
+    block from the default pose."""
+    from solvers.registry import solve
+
+    res = solve(instance, algorithm, cost=cost, seed=seed, **params)
+    res.meta["robot"] = "bille"
+    if res.schedule is not None:
+        try:
+            pose = bille.default_pose(instance)
+        except InstanceError:  # n = 1: both feet on the one tile, idle
+            pose = bille.Pose(instance.robot, instance.robot)
+        res.meta["bille"] = bille.to_dict(pose, [])
+    return res
+
+
 def solve_bille(instance: Instance, algorithm: str, *,
                 cost: CostModel | None = None,
                 time_limit: float | None = None, seed: int = 0,
@@ -52,6 +71,8 @@ def solve_bille(instance: Instance, algorithm: str, *,
                 gait_aware: bool | None = None, **params: Any) -> Result:
     from solvers.registry import solve
 
+    if instance.start == instance.target or not instance.feasible_trivially:
+        return _trivial(instance, algorithm, cost, seed, params)
     rules = rules or bille.BilleRules()
     t0 = time.perf_counter()
     if gait_aware is None:
