@@ -59,49 +59,36 @@ def test_far_and_travel() -> None:
                             target)
 
 
+#: Input ranges of the moment tests: small grids, and wide ones where the
+#: kernel's pruned scan (moment_kernel._grid_min) skips the most.
+MOMENT_RANGES = {
+    "small": dict(seed=3, trials=400, tm=60, xy=40, span=15, k=8, trav=20,
+                  relaxed_every=2, int_tm=False),
+    "wide": dict(seed=17, trials=600, tm=150, xy=70, span=25, k=12,
+                 trav=30, relaxed_every=3, int_tm=True),
+}
+
+
+@pytest.mark.parametrize("grid", sorted(MOMENT_RANGES))
 @pytest.mark.parametrize("cost", COSTS)
-def test_moment_equals_reference(cost: CostModel) -> None:
-    rng = random.Random(3)
-    for trial in range(400):
-        tm = rng.uniform(0, 60)
-        X, Y = rng.randint(-40, 40), rng.randint(-40, 40)
-        lo, hi = sorted((rng.randint(-15, 15), rng.randint(-15, 15)))
-        lo2, hi2 = sorted((rng.randint(-15, 15), rng.randint(-15, 15)))
-        n_out, n_in = rng.randint(0, 8), rng.randint(0, 8)
-        carrying = rng.random() < 0.3
-        trav = rng.randint(0, 20)
-        gm = 10**9 if trial % 2 else 50  # exact grid / relaxed axes
-        import lower_bounds.moment as mom
-
-        old, mom.GRID_MAX = mom.GRID_MAX, gm
-        try:
-            ref = moment_value(tm, X, Y, (lo, hi), (lo2, hi2), n_out, n_in,
-                               carrying, cost, trav)
-        finally:
-            mom.GRID_MAX = old
-        got = K.moment(tm, X, Y, lo, hi, lo2, hi2, n_out, n_in,
-                       int(carrying), cost.pickup, cost.dropoff,
-                       cost.move_loaded, cost.move_empty, trav, gm)
-        assert got == pytest.approx(ref, abs=1e-9)
-
-
-@pytest.mark.parametrize("cost", COSTS)
-def test_pruned_grid_scan_equals_full_scan(cost: CostModel) -> None:
-    # moment_kernel._grid_min skips rows and points by floors; on wide
-    # grids (where it prunes most) its minimum must be the full scan of
-    # the reference, for the exact grid and the relaxed axes.
+def test_moment_equals_reference(cost: CostModel, grid: str) -> None:
+    # The compiled kernel (with its pruned grid scan) equals the full scan
+    # of the reference, on the exact grid and with the axes relaxed.
     import lower_bounds.moment as mom
 
-    rng = random.Random(17)
-    for trial in range(600):
-        tm = rng.uniform(0, 150) if trial % 2 else float(rng.randint(0, 150))
-        X, Y = rng.randint(-70, 70), rng.randint(-70, 70)
-        lo, hi = sorted((rng.randint(-25, 25), rng.randint(-25, 25)))
-        lo2, hi2 = sorted((rng.randint(-25, 25), rng.randint(-25, 25)))
-        n_out, n_in = rng.randint(0, 12), rng.randint(0, 13)
+    r = MOMENT_RANGES[grid]
+    rng = random.Random(r["seed"])
+    for trial in range(r["trials"]):
+        tm = (float(rng.randint(0, r["tm"])) if r["int_tm"] and trial % 2 == 0
+              else rng.uniform(0, r["tm"]))
+        X, Y = rng.randint(-r["xy"], r["xy"]), rng.randint(-r["xy"], r["xy"])
+        sp = r["span"]
+        lo, hi = sorted((rng.randint(-sp, sp), rng.randint(-sp, sp)))
+        lo2, hi2 = sorted((rng.randint(-sp, sp), rng.randint(-sp, sp)))
+        n_out, n_in = rng.randint(0, r["k"]), rng.randint(0, r["k"] + 1)
         carrying = rng.random() < 0.3
-        trav = rng.randint(0, 30)
-        gm = 10**9 if trial % 3 else 50
+        trav = rng.randint(0, r["trav"])
+        gm = 50 if trial % r["relaxed_every"] == 0 else 10**9
         old, mom.GRID_MAX = mom.GRID_MAX, gm
         try:
             ref = moment_value(tm, X, Y, (lo, hi), (lo2, hi2), n_out, n_in,
