@@ -72,7 +72,9 @@ next to the robot). Second, the moment–stop bound of
 moment`) with the first value as its trip term: each step of its proof
 holds in the abstraction too (an operation gains ≤ 1 on one axis; a
 side's pickups and drops alternate, because a pickup leaves β = 0 and a
-drop β = 1, so a stop gains ≤ 2 per axis; loaded moves carry the tile;
+drop β = 1, so a stop gains ≤ 2 per axis, and ≤ 1 on a side the robot came
+from or leaves to, since a move sets that side to 1 and needs it
+non-zero (step 2′); loaded moves carry the tile;
 the robot ends on T's rows and columns), so it is admissible there; its
 values are cached on the scalars they depend on. When the expansion
 budget runs out, or a state would leave the 128-cell coordinate window

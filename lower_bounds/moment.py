@@ -28,6 +28,21 @@ dropoffs (``D = P + [carrying]``), ``L`` loaded and ``E`` empty moves:
 2. at least ``⌈max(|G_x|, |G_y|)/2⌉`` stops gain something (lemma), and
    distinct stops are separated by moves: ``L + E ≥ s`` with ``s =
    ⌈max(|G_x|, |G_y|)/2⌉ − 1``;
+2′. sharper, per axis (new this session): a stop *entered* by a move
+   against the direction of its gains (from ``a + ŷ`` while gaining in
+   +y) starts with a tile on that side, so that side's alternating
+   operations gain ≤ 0; a stop *left* by such a move ends with a tile on
+   the other side (the robot steps onto it), so that side gains ≤ 0.
+   Every move leaves one stop and enters the next, so with ``A_y`` moves
+   against the gain direction ``|G_y| ≤ 2(L + E + 1) − 2A_y``. The
+   robot's net displacement ``Δ_y`` lies in ``R_y``; with ``a, b``
+   loaded and ``c, d`` empty moves up and down, ``F_y = a − b`` and ``Δ_y
+   = a + c − b − d``, so for ``G_y > 0``: ``A_y = b + d ≥ max(0, −F_y,
+   F_y − max R_y)`` (mirrored for ``G_y < 0``). Hence ``L + E ≥
+   ⌈|G_y|/2⌉ − 1 + A_y``, likewise for x. This charges the walk back:
+   carrying tiles forward costs moves against the direction, and the
+   stops next to them gain less (far transport ``1.2 →`` about ``4/3``
+   of the moment);
 3. ``L ≥ |F_x| + |F_y|``; the empty moves make up the rest of the
    robot's own displacement, which ends on a cell of T: ``E ≥ e =
    dist(F_x, R_x) + dist(F_y, R_y)``, ``R_x = [min_T x − r_x, max_T x −
@@ -39,7 +54,7 @@ dropoffs (``D = P + [carrying]``), ``L`` loaded and ``E`` empty moves:
    − 1 and end on T (:func:`travel_moves`, exact in one dimension).
 
 So ``cost ≥ min_{G, L} max(TM, hand(G) + ml·L) + me·max(e, S − L)``
-with ``S = max(s, travel)``
+with ``S = max(s, s′_x, s′_y, travel)`` (``s′`` of step 2′)
 over ``L ≥ |F|``, with ``hand(G)`` the cheapest ``pk·P + dp·D`` under 1.
 For fixed G this is convex piecewise linear in L (evaluated at its
 breakpoints); over G it is non-decreasing outside ``[min(0, X, X − max
@@ -65,6 +80,7 @@ import numpy as np
 from instances.cost import CostModel
 from instances.instance import Instance
 from lower_bounds.matching import trip_matching_bound
+from lower_bounds.moment_kernel import moment as _kernel_moment
 from lower_bounds.state import State, out_in, resolve
 
 
@@ -76,8 +92,25 @@ def _outside(f: np.ndarray, lo: int, hi: int) -> np.ndarray:
     return np.maximum(lo - f, 0) + np.maximum(f - hi, 0)
 
 
-#: Above this many ``(G_x, G_y)`` pairs the two axes are relaxed apart.
+def _stop_moves(g: np.ndarray, f: np.ndarray, lo: int,
+                hi: int) -> np.ndarray:
+    """Moves needed for the stops of one axis to gain ``g`` (step 2′ of
+    the module docstring): ``⌈|g|/2⌉ − 1 + A`` with ``A`` the fewest
+    moves against the gain's direction, given the loaded net ``f`` and
+    the robot's net displacement in ``[lo, hi]``; 0 where ``g = 0``."""
+    a_pos = np.maximum(np.maximum(-f, f - hi), 0)
+    a_neg = np.maximum(np.maximum(f, lo - f), 0)
+    a = np.where(g > 0, a_pos, a_neg)
+    return np.where(g != 0, (np.abs(g) + 1) // 2 - 1 + a, 0)
+
+
+#: Above this many ``(G_x, G_y)`` pairs the two axes are relaxed apart
+#: (per-state calls of A* and ``marginal``, and the numpy reference).
 GRID_MAX = 250_000
+#: The same for :func:`moment_bound`, which scans with the compiled,
+#: exactly pruned kernel (about 3 ms for the 2.4 M pairs of a 90-tile
+#: Boxy instance, where the relaxed axes lose 13 %).
+ROOT_GRID_MAX = 10**12
 
 
 def moment_value(tm: float, X: int, Y: int, rx: tuple[int, int],
@@ -124,15 +157,17 @@ def _grid_min(tm: float, X: int, Y: int, rx: tuple[int, int],
     hand = (pk + dp) * p + dp * c
     F = zero
     e = zero
+    s = np.maximum((np.maximum(ax_, ay_) + 1) // 2 - 1, travel)
     if gx is not None:
         fx = X - gx
         F = F + np.abs(fx)
         e = e + _outside(fx, *rx)
+        s = np.maximum(s, _stop_moves(gx, fx, *rx))
     if gy is not None:
         fy = Y - gy
         F = F + np.abs(fy)
         e = e + _outside(fy, *ry)
-    s = np.maximum((np.maximum(ax_, ay_) + 1) // 2 - 1, travel)
+        s = np.maximum(s, _stop_moves(gy, fy, *ry))
     best = None
     cands = [F, np.maximum(F, s - e)]
     if ml > 0:
@@ -194,5 +229,8 @@ def moment_bound(instance: Instance, state: State | None = None,
         coords = [c[ax] for c in instance.target]
         rng.append((min(coords) - r[ax], max(coords) - r[ax]))
     travel = travel_moves(r, out + inn, instance.target)
-    return moment_value(tm, xy[0], xy[1], rng[0], rng[1], len(out),
-                        len(inn), state.carrying, cost, travel)
+    return float(_kernel_moment(
+        float(tm), xy[0], xy[1], rng[0][0], rng[0][1], rng[1][0],
+        rng[1][1], len(out), len(inn), int(state.carrying),
+        float(cost.pickup), float(cost.dropoff), float(cost.move_loaded),
+        float(cost.move_empty), travel, ROOT_GRID_MAX))

@@ -30,19 +30,27 @@ def _outside(f: int, lo: int, hi: int) -> int:
 
 @njit(cache=True)
 def _axis(X: int, lo: int, hi: int, use: bool, g: int):
-    """``(|F|, e)`` of one axis for the stop gain ``g`` (0, 0 when the
-    axis is relaxed)."""
+    """``(|F|, e, s)`` of one axis for the stop gain ``g`` (0, 0, 0 when
+    the axis is relaxed): ``s`` = the moves its stops need,
+    :func:`lower_bounds.moment._stop_moves`."""
     if not use:
-        return 0, 0
+        return 0, 0, 0
     f = X - g
-    return abs(f), _outside(f, lo, hi)
+    s = 0
+    if g > 0:
+        s = (g + 1) // 2 - 1 + max(-f, f - hi, 0)
+    elif g < 0:
+        s = (1 - g) // 2 - 1 + max(f, lo - f, 0)
+    return abs(f), _outside(f, lo, hi), s
 
 
 @njit(cache=True)
 def _point(tm: float, ax: int, ay: int, F: int, e: int, base_p: int, c: int,
-           pk: float, dp: float, ml: float, me: float, trav: int) -> float:
+           pk: float, dp: float, ml: float, me: float, trav: int
+           ) -> float:
     """The bound at one ``(G_x, G_y)``: min over ``L ≥ F`` of the convex
-    piecewise-linear cost, at its candidate points."""
+    piecewise-linear cost, at its candidate points; ``trav`` is the
+    larger of the travel term and the axes' stop moves."""
     p = max(base_p, (ax + ay - c + 1) // 2)
     hand = (pk + dp) * p + dp * c
     s = max((max(ax, ay) + 1) // 2 - 1, trav)
@@ -113,7 +121,7 @@ def _grid_min(tm: float, X: int, Y: int, rxlo: int, rxhi: int, rylo: int,
     aY = abs(Y)
     for ix in range(nx):
         gx = gx_lo + ix
-        Fx, ex = _axis(X, rxlo, rxhi, use_x, gx)
+        Fx, ex, _ = _axis(X, rxlo, rxhi, use_x, gx)
         floors[ix] = _row_floor(tm, abs(gx), Fx, ex, aY, use_y, base_p, c,
                                 pk, dp, ml, me)
     order = np.argsort(floors)
@@ -124,17 +132,19 @@ def _grid_min(tm: float, X: int, Y: int, rxlo: int, rxhi: int, rylo: int,
             break
         gx = gx_lo + ix
         ax = abs(gx)
-        Fx, ex = _axis(X, rxlo, rxhi, use_x, gx)
+        Fx, ex, sx = _axis(X, rxlo, rxhi, use_x, gx)
+        tx = max(trav, sx)
         for gy in range(gy_lo, gy_hi + 1):
             ay = abs(gy)
-            Fy, ey = _axis(Y, rylo, ryhi, use_y, gy)
+            Fy, ey, sy = _axis(Y, rylo, ryhi, use_y, gy)
             F = Fx + Fy
             e = ex + ey
             p = max(base_p, (ax + ay - c + 1) // 2)
             cheap = max(tm, (pk + dp) * p + dp * c + ml * F) + me * e
             if cheap >= best:
                 continue
-            v = _point(tm, ax, ay, F, e, base_p, c, pk, dp, ml, me, trav)
+            v = _point(tm, ax, ay, F, e, base_p, c, pk, dp, ml, me,
+                       max(tx, sy))
             if v < best:
                 best = v
     return best

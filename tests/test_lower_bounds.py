@@ -426,6 +426,36 @@ def test_moment_stop_lemma_on_random_walks():
     assert stops > 500
 
 
+def test_moment_directional_stop_lemma_on_random_walks():
+    """Step 2′ of moment_bound: per axis and direction, a stop gains at
+    most 2 − [entered by a move against that direction] − [left by one]
+    (a deliberately weaker 2 per stop would pass; 2 − 2·[...] fails)."""
+    rng = random.Random(22)
+    tight = 0
+    for inst in sample(60, 9, 3, 7):
+        walk = random_walk(inst, 80, rng)
+        gain = [0, 0]
+        entered = (0, 0)
+        for s, _w, t in walk:
+            (ax, ay), (bx, by) = _moment(s), _moment(t)
+            if s.robot == t.robot:
+                gain[0] += bx - ax
+                gain[1] += by - ay
+                continue
+            left = (t.robot[0] - s.robot[0], t.robot[1] - s.robot[1])
+            for k in (0, 1):
+                for sign in (1, -1):
+                    against = ((entered[k] == -sign)
+                               + (left[k] == -sign))
+                    assert sign * gain[k] <= 2 - against, (
+                        gain, entered, left, inst.to_dict())
+                    if against and sign * gain[k] == 2 - against:
+                        tight += 1
+            gain = [0, 0]
+            entered = left
+    assert tight > 50
+
+
 def test_moment_bound_strictly_stronger_somewhere():
     """moment_bound is never below trip_matching (it takes it as a term)
     and beats it on some separated instances, staying ≤ the optimum."""
@@ -451,9 +481,9 @@ def test_moment_relaxed_axes_below_exact_grid(monkeypatch):
         inst = random_instance(rng.randint(3, 9), rng, KINDS[k % 3])
         cost = [None, *WEIGHTED.values()][k % 5]
         exact = mod.moment_bound(inst, cost=cost)
-        monkeypatch.setattr(mod, "GRID_MAX", 0)
+        monkeypatch.setattr(mod, "ROOT_GRID_MAX", 0)
         relaxed = mod.moment_bound(inst, cost=cost)
-        monkeypatch.setattr(mod, "GRID_MAX", 250_000)
+        monkeypatch.undo()
         assert trip_matching_bound(inst, cost=cost) - EPS <= relaxed
         assert relaxed <= exact + EPS
 
