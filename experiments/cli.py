@@ -297,13 +297,18 @@ def _verify_bille(inst: Instance, path: str, rules) -> int:
 def cmd_bound(a: argparse.Namespace) -> int:
     import lower_bounds as lb
 
+    from solvers.certify import certified_bound
+
     inst = _load_instance(a.instance, a.index)
     cost = _cost(a.cost)
-    bounds = lb.all_bounds(inst, cost=cost)
+    cb = certified_bound(inst, cost, time_limit=a.time_limit)
     out: dict[str, Any] = {
-        "bounds": bounds,
-        "lower_bound": max(bounds.values()) if bounds else 0,
+        "bounds": cb.bounds,
+        "lower_bound": cb.value,
+        "source": cb.source,
     }
+    if cb.search is not None:
+        out["search"] = cb.search
     base = lb.tsp_paper(inst, time_limit=a.tsp_time_limit)
     out["baselines"] = {"tsp_paper": base.value}
     details = base.to_dict()
@@ -506,6 +511,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_instance(b)
     b.add_argument("--cost")
     b.add_argument("--tsp-time-limit", type=_tsp_seconds, default=10.0)
+    b.add_argument("--time-limit", type=_tsp_seconds, default=10.0,
+                   help="seconds for the bounds; with time left after the "
+                        "closed-form ones, exact A* (n <= 30) may raise "
+                        "the bound (0: closed-form only)")
     b.set_defaults(func=cmd_bound)
 
     sh = sub.add_parser("show", help="ASCII map, or a picture with -o")

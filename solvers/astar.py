@@ -786,19 +786,25 @@ def _safe_run(s: _Search) -> tuple[bool, float]:
         return False, min(getattr(s, "root_bound", 0.0), s.UB)
 
 
-def _library_bound(instance: Instance, cost: CostModel) -> float:
-    """``lower_bounds.best_lower_bound`` at the start (0 if missing).
+def _library_bound(instance: Instance, cost: CostModel
+                   ) -> tuple[float, str | None]:
+    """``lower_bounds.best_lower_bound`` at the start and the name of the
+    bound that gave it (``(0, None)`` if missing).
 
     Only the reported bound and the root test use it; the search keeps its
     own consistent heuristic."""
     try:
-        from lower_bounds import best_lower_bound
+        from lower_bounds import all_bounds
     except ImportError:
-        return 0.0
+        return 0.0, None
     try:
-        return float(best_lower_bound(instance, None, cost))
+        vals = all_bounds(instance, None, cost)
     except Exception:  # a broken bound must not stop A*
-        return 0.0
+        return 0.0, None
+    if not vals:
+        return 0.0, None
+    name = max(vals, key=lambda k: vals[k])
+    return float(vals[name]), name
 
 
 def astar(instance: Instance, *, cost: CostModel | None = None,
@@ -900,7 +906,8 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     now = time.process_time if clock == "process" else time.perf_counter
     deadline = None if time_limit is None else (
         (t0 if clock == "wall" else p0) + time_limit)
-    extra = _library_bound(instance, cost) if root_bounds else 0.0
+    extra, extra_src = (_library_bound(instance, cost) if root_bounds
+                        else (0.0, None))
     seed_cost = math.inf
     if seed_sched is not None:
         seed_cost = verify(instance, seed_sched, cost).cost
@@ -954,6 +961,8 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         "expanded": s.expanded, "generated": s.generated,
         "reopened": s.reopened, "dominated": s.dominated,
         "root_bound": getattr(s, "root_bound", None),
+        "root_bound_source": extra_src if extra_src and extra >= getattr(
+            s, "root_bound", 0.0) - _EPS else "heuristic",
         "final_weight": s.w,
         "seed_source": seed_src or None,
         "seed_cost": None if seed_cost == math.inf else seed_cost,
@@ -966,6 +975,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         meta["engine_fallback"] = why
     if proved:
         if sched is not None and (s.UB_has_sched or s.inc_key is not None):
+            meta["bound_source"] = "search"
             return Result("astar", name, Status.OPTIMAL, sched,
                           lower_bound=s.UB, params=prm, meta=meta)
         if math.isfinite(s.UB):
@@ -976,6 +986,8 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         return Result("astar", name, Status.INFEASIBLE, None,
                       params=prm, meta=meta)
     meta["reason"] = s.stop_reason
+    meta["bound_source"] = ("search" if lb > getattr(s, "root_bound", 0.0)
+                            + _EPS else meta["root_bound_source"])
     if (sched is not None and warm > 0 and warm_lns > 0
             and weight == 1 and deadline is not None
             and deadline - now() > 1.0):

@@ -1,0 +1,75 @@
+"""Certified lower bounds: the closed-form bounds of :mod:`lower_bounds`
+raised, within a time budget, by exact search.
+
+:func:`certified_bound` returns every closed-form bound and, when time is
+left and the instance is small enough, the bound proven by exact A*
+(:mod:`solvers.astar`): the optimum when the search finishes, otherwise
+``min over OPEN of g + h`` with its admissible heuristic and re-opening
+(some state of an optimal path is always open with its optimal ``g``, so
+the minimum never exceeds the optimum). This is the *search bound*
+``astar``; it belongs here and not in :mod:`lower_bounds`, which imports
+nothing of the solvers. ``source`` names the bound that gave the value.
+
+    >>> from solvers.certify import certified_bound
+    >>> cb = certified_bound(inst, time_limit=10)     # doctest: +SKIP
+    >>> cb.value, cb.source, cb.bounds                # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from instances.cost import CostModel
+from instances.instance import Instance
+
+#: Above this many tiles the search bound is not tried by default: within
+#: seconds exact A* does not lift the root bound there (see the README).
+SEARCH_MAX_TILES = 30
+
+
+@dataclass(frozen=True)
+class CertifiedBound:
+    """``value`` = max of ``bounds``; ``source`` = the name that gave it;
+    ``search`` = how the exact search ended (``None`` if not run)."""
+
+    value: float
+    source: str
+    bounds: dict[str, float]
+    runtime_s: float
+    search: dict | None = field(default=None)
+
+    def to_dict(self) -> dict:
+        return {"lower_bound": self.value, "source": self.source,
+                "bounds": dict(self.bounds), "runtime_s": self.runtime_s,
+                "search": self.search}
+
+
+def certified_bound(instance: Instance, cost: CostModel | None = None,
+                    time_limit: float = 10.0,
+                    search_max_tiles: int = SEARCH_MAX_TILES,
+                    ) -> CertifiedBound:
+    """The best proven lower bound on the optimum of ``instance`` under
+    ``cost`` within about ``time_limit`` seconds (closed-form bounds
+    first; exact A* with the rest of the time when ``n ≤
+    search_max_tiles`` and ``time_limit > 0``)."""
+    from lower_bounds import all_bounds
+
+    t0 = time.perf_counter()
+    bounds = all_bounds(instance, cost=cost)
+    search = None
+    rest = time_limit - (time.perf_counter() - t0)
+    if (rest > 0.5 and instance.n <= search_max_tiles
+            and instance.start != instance.target
+            and instance.feasible_trivially):
+        from solvers.registry import solve
+
+        res = solve(instance, "astar", cost=cost, time_limit=rest)
+        if res.lower_bound is not None:
+            bounds["astar"] = float(res.lower_bound)
+        search = {"status": res.status.value, "runtime_s": res.runtime_s,
+                  "cost": res.cost}
+    value = max(bounds.values(), default=0.0)
+    source = next((k for k, v in bounds.items() if v == value), "none")
+    return CertifiedBound(value, source, bounds,
+                          time.perf_counter() - t0, search)
