@@ -296,7 +296,6 @@ def _verify_bille(inst: Instance, path: str, rules) -> int:
 
 def cmd_bound(a: argparse.Namespace) -> int:
     import lower_bounds as lb
-
     from solvers.certify import certified_bound
 
     inst = _load_instance(a.instance, a.index)
