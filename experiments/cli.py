@@ -510,9 +510,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_instance(b)
     b.add_argument("--cost")
     b.add_argument("--tsp-time-limit", type=_tsp_seconds, default=10.0)
-    b.add_argument("--time-limit", type=_tsp_seconds, default=10.0,
+    b.add_argument("--time-limit", type=_tsp_seconds, default=30.0,
                    help="seconds for the bounds; with time left after the "
-                        "closed-form ones, exact A* (n <= 30) may raise "
+                        "closed-form ones, exact A* (n <= 16) may raise "
                         "the bound (0: closed-form only)")
     b.set_defaults(func=cmd_bound)
 

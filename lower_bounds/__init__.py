@@ -6,7 +6,7 @@ float | None``: ``state`` defaults to the start state, ``cost`` to the
 unit model, and ``None`` means the bound declines that input: a cost
 model (none of the current ones does: each is proved for arbitrary
 non-negative weights, see its docstring) or an instance too large for it
-(``marginal`` above 16 tiles). A maximum of valid bounds is valid, so
+(``marginal`` above 16 tiles, ``flow_lp`` above 400 region cells). A maximum of valid bounds is valid, so
 :func:`best_lower_bound` takes the maximum; bounds are never added.
 
 ``tsp_paper`` is deliberately not in :data:`BOUNDS`: it can exceed the
@@ -19,6 +19,7 @@ from collections.abc import Callable
 
 from instances.cost import CostModel
 from instances.instance import Instance
+from lower_bounds.flow_lp import flow_lp_bound
 from lower_bounds.marginal import marginal_bound
 from lower_bounds.matching import (
     count_bound,
@@ -44,6 +45,7 @@ BOUNDS: dict[str, Bound] = {
     "l1_matching": l1_matching_bound,
     "trip_matching": trip_matching_bound,
     "tsp_nbhd": tsp_nbhd_bound,
+    "flow_lp": flow_lp_bound,
     "marginal": marginal_bound,
 }
 
@@ -68,6 +70,7 @@ def best_lower_bound(instance: Instance, state: State | None = None,
 __all__ = [
     "BOUNDS", "State", "TSPBaseline", "all_bounds", "best_lower_bound",
     "carried_cost", "closure", "count_bound", "count_far_bound",
+    "flow_lp_bound",
     "l1_alpha", "l1_matching_bound", "marginal_bound", "moment_bound",
     "potential_bound",
     "trip_cost", "trip_matching_bound", "tsp_nbhd_bound", "tsp_paper",

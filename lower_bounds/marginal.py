@@ -497,7 +497,9 @@ def _search(n_tiles: int, rlo0: int, rc0: np.ndarray, clo0: int,
             cc0: np.ndarray, x0: int, y0: int, k0: int, bits0: int,
             trlo: int, trc: np.ndarray, tclo: int, tcc: np.ndarray,
             me: float, ml: float, pk: float, dp: float, budget: int
-            ) -> tuple[float, bool, int]:
+            ):
+    """``(value, exact, expanded, g)``: ``g`` maps every abstract key
+    reached to the cost of an abstract path to it from the start."""
     trn = trc.shape[0]
     tcn = tcc.shape[0]
     tsx = 0
@@ -550,7 +552,7 @@ def _search(n_tiles: int, rlo0: int, rc0: np.ndarray, clo0: int,
         cn = _decode(cmask, m, cc)
         if (k == 0 and rlo == trlo and clo == tclo and rn == trn
                 and cn == tcn and rmask == tgt_r and cmask == tgt_c):
-            return d, True, expanded
+            return d, True, expanded, g
         if fkey & full == 0:
             hf = _kfull(rlo, rc, rn, clo, cc, cn, x, y, k, trlo, trc, tclo,
                         tcc, tsx, tsy, me, ml, pk, dp, cache)
@@ -559,10 +561,10 @@ def _search(n_tiles: int, rlo0: int, rc0: np.ndarray, clo0: int,
                 continue
         expanded += 1
         if expanded > budget:
-            return f, False, expanded
+            return f, False, expanded, g
         if (rlo < 2 or clo < 2 or rlo + rn > WINDOW - 2
                 or clo + cn > WINDOW - 2):
-            return f, False, expanded
+            return f, False, expanded, g
         wm = ml if k == 1 else me
         for s in range(4):
             bit = sbits[s]
@@ -597,7 +599,7 @@ def _search(n_tiles: int, rlo0: int, rc0: np.ndarray, clo0: int,
                                 trlo, trc, tclo, tcc, tsx, tsy, me, ml, pk,
                                 dp, cache)
                     heapq.heappush(heap, (nd + hh, -nd, nk | full))
-    return np.inf, True, expanded
+    return np.inf, True, expanded, g
 
 
 def marginal_optimum(tiles: frozenset[Cell], robot: Cell, carrying: bool,
@@ -625,7 +627,7 @@ def marginal_optimum(tiles: frozenset[Cell], robot: Cell, carrying: bool,
     trlo, trc = _hist(c[1] - oy for c in target)
     tclo, tcc = _hist(c[0] - ox for c in target)
     x, y = robot
-    v, exact, e = _search(
+    v, exact, e, _g = _search(
         n, rlo, np.asarray(rc, dtype=np.int64), clo,
         np.asarray(cc, dtype=np.int64), x - ox, y - oy, int(carrying),
         _local_bits(tiles, x, y), trlo, np.asarray(trc, dtype=np.int64),

@@ -24,8 +24,9 @@ from instances.cost import CostModel
 from instances.instance import Instance
 
 #: Above this many tiles the search bound is not tried by default: within
-#: seconds exact A* does not lift the root bound there (see the README).
-SEARCH_MAX_TILES = 30
+#: a minute exact A* does not lift the root bound there (README: at n = 20
+#: and 30 its open minimum stays at the root bound for the whole limit).
+SEARCH_MAX_TILES = 16
 
 
 @dataclass(frozen=True)
@@ -46,7 +47,7 @@ class CertifiedBound:
 
 
 def certified_bound(instance: Instance, cost: CostModel | None = None,
-                    time_limit: float = 10.0,
+                    time_limit: float = 30.0,
                     search_max_tiles: int = SEARCH_MAX_TILES,
                     ) -> CertifiedBound:
     """The best proven lower bound on the optimum of ``instance`` under

@@ -512,3 +512,27 @@ def test_travel_1d_matches_brute_force():
         want = min(d for (x, a, b), d in dist.items()
                    if a and b and e_lo <= x <= e_hi)
         assert _travel_1d(r, lo, hi, e_lo, e_hi) == want
+
+
+# ---------------------------------------------------------------- flow LP
+def test_flow_lp_strictly_stronger_somewhere_and_declines_large():
+    """flow_lp is ≤ OPT (also checked with every bound above) and above
+    every other registered bound on some instances; regions above
+    MAX_CELLS cells are declined, as is an LP HiGHS does not finish."""
+    from lower_bounds.flow_lp import MAX_CELLS, flow_lp_bound
+
+    rng = random.Random(31)
+    stronger = 0
+    for k in range(40):
+        inst = random_instance(rng.randint(4, 6), rng, KINDS[k % 3])
+        vals = all_bounds(inst)
+        lp = vals.pop("flow_lp")
+        opt = brute.optimum(inst)
+        assert lp <= opt + EPS
+        stronger += lp > max(vals.values()) + EPS
+    assert stronger >= 5
+    side = int(MAX_CELLS ** 0.5) + 2
+    wide = Instance(start={(0, 0), (1, 0)},
+                    target={(side, side), (side + 1, side)})
+    assert flow_lp_bound(wide) is None
+    assert flow_lp_bound(caterpillar(), time_limit=0.0) is None
