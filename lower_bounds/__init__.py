@@ -6,8 +6,9 @@ float | None``: ``state`` defaults to the start state, ``cost`` to the
 unit model, and ``None`` means the bound declines that input: a cost
 model (none of the current ones does: each is proved for arbitrary
 non-negative weights, see its docstring) or an instance too large for it
-(``marginal`` above 16 tiles, ``flow_lp`` above 400 region cells). A maximum of valid bounds is valid, so
-:func:`best_lower_bound` takes the maximum; bounds are never added.
+(``marginal`` above 16 tiles, ``flow_lp`` above 400 region cells). A
+maximum of valid bounds is valid, so :func:`best_lower_bound` takes the
+maximum; bounds are never added.
 
 ``tsp_paper`` is deliberately not in :data:`BOUNDS`: it can exceed the
 optimum (the caterpillar example).
