@@ -62,6 +62,10 @@ for _spec in (
                   "weighted A*, then exact A* windows; never worse than "
                   "its incumbent; optimal only when cost = proven bound",
                   obstacles=True),
+    AlgorithmSpec("portfolio", "solvers.portfolio:portfolio", "anytime",
+                  "CH2C, MWPMexpand, GLC, then verified local search; "
+                  "never worse than the cheapest of the three when they "
+                  "finish within the limit", obstacles=True),
     AlgorithmSpec("cpsat", "solvers.cpsat:cpsat", "exact",
                   "optimal when status is optimal"),
     AlgorithmSpec("ilp", "solvers.ilp:ilp", "exact",

@@ -1,0 +1,342 @@
+"""Neighbourhoods on a schedule seen as a sequence of trips.
+
+:class:`TripSchedule` holds the incumbent as trip records (empty walk,
+pickup cell, loaded walk, dropoff cell). Every neighbourhood proposes new
+``(p, q)`` trips for a segment ``[i, j)`` that leave the same
+configuration ``C_j`` behind; :meth:`TripSchedule.try_segment` plans their
+walks with :func:`solvers.walk_plan.plan_walks` (cheapest stands, ending
+on the stand of trip ``j``), keeps the change only when it is strictly
+cheaper under the cost model **and** the segment, as the sub-instance
+``C_i → C_j`` from ``r_i``, passes :func:`instances.verify.verify`
+(connectivity after every pickup included). Replacing a verified segment
+between identical states by another verified one keeps the whole schedule
+valid; the portfolio still replays the whole schedule at the end.
+
+Neighbourhoods (each returns whether it improved the incumbent):
+
+- :func:`compact`: every walk re-planned (the whole schedule as one
+  segment);
+- :func:`relay`: a tile carried ``u → v`` and later ``v → w`` is carried
+  ``u → w`` once, at the first or at the second time; ``w = u`` cancels
+  both trips;
+- :func:`reassign`: two trips swap their dropoff cells (or their pickup
+  cells): the same tiles end in the same cells, matched differently;
+- :func:`resequence`: a trip moved a few places earlier or later;
+- :func:`repair`: a window ``C_i → C_j`` re-planned by GLC, MWPMexpand or
+  CH2C from ``r_i`` (destroy and repair).
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+from instances.cost import CostModel
+from instances.geometry import Cell
+from instances.instance import Instance, InstanceError
+from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
+from instances.verify import verify
+from solvers.walk_plan import plan_walks
+
+_EPS = 1e-9
+
+
+class Trip(NamedTuple):
+    """One trip: the cells walked empty, the pickup cell, the cells
+    walked loaded, the dropoff cell."""
+
+    empty: tuple[Cell, ...]
+    p: Cell
+    loaded: tuple[Cell, ...]
+    q: Cell
+
+
+def to_trips(schedule: Schedule) -> list[Trip]:
+    """The trips of a valid schedule (moves after the last dropoff are
+    dropped: the robot's end cell is free)."""
+    out: list[Trip] = []
+    walk: list[Cell] = []
+    p: Cell | None = None
+    empty: tuple[Cell, ...] = ()
+    for op in schedule.operations:
+        if op.kind == MOVE:
+            walk.append(op.cell)
+        elif op.kind == PICKUP:
+            empty, p, walk = tuple(walk), op.cell, []
+        elif op.kind == DROPOFF:
+            assert p is not None
+            out.append(Trip(empty, p, tuple(walk), op.cell))
+            walk, p = [], None
+    return out
+
+
+def trips_from_ops(ops: list[Op]) -> list[Trip]:
+    return to_trips(Schedule((0, 0), tuple(ops)))
+
+
+def to_ops(trips: list[Trip]) -> list[Op]:
+    ops: list[Op] = []
+    for t in trips:
+        ops.extend(Op(MOVE, x, y) for x, y in t.empty)
+        ops.append(Op(PICKUP, *t.p))
+        ops.extend(Op(MOVE, x, y) for x, y in t.loaded)
+        ops.append(Op(DROPOFF, *t.q))
+    return ops
+
+
+class TripSchedule:
+    """The incumbent schedule of :mod:`solvers.portfolio` as trips."""
+
+    def __init__(self, instance: Instance, schedule: Schedule,
+                 cost: CostModel):
+        self.inst = instance
+        self.cost = cost
+        self.trips = to_trips(schedule)
+        self.stats: dict[str, list[int]] = {}  # name -> [tries, wins]
+        self.gain: dict[str, float] = {}
+        self.stop = float("inf")  # loops in the moves end at this time
+        self.now: Callable[[], float] = time.perf_counter
+
+    def out_of_time(self) -> bool:
+        return self.now() >= self.stop
+
+    # ---------------------------------------------------------- costs
+    def trip_cost(self, t: Trip) -> float:
+        c = self.cost
+        return (c.move_empty * len(t.empty) + c.move_loaded * len(t.loaded)
+                + c.pickup + c.dropoff)
+
+    def total(self) -> float:
+        return sum(self.trip_cost(t) for t in self.trips)
+
+    def schedule(self) -> Schedule:
+        return Schedule(self.inst.robot, tuple(to_ops(self.trips)))
+
+    # ---------------------------------------------------------- states
+    def state(self, i: int) -> tuple[set[Cell], Cell]:
+        """Tiles and robot cell before trip ``i``."""
+        tiles = set(self.inst.start)
+        for t in self.trips[:i]:
+            tiles.discard(t.p)
+            tiles.add(t.q)
+        return tiles, self.robot_before(i)
+
+    def robot_before(self, i: int) -> Cell:
+        for t in reversed(self.trips[:i]):
+            if t.loaded:
+                return t.loaded[-1]
+            if t.empty:
+                return t.empty[-1]
+        return self.inst.robot
+
+    def stand(self, j: int) -> Cell:
+        """Where the robot stands for the pickup of trip ``j``."""
+        t = self.trips[j]
+        return t.empty[-1] if t.empty else self.robot_before(j)
+
+    # ---------------------------------------------------------- moves
+    def try_segment(self, i: int, j: int, pairs: list[tuple[Cell, Cell]],
+                    name: str, state: tuple[set[Cell], Cell] | None = None
+                    ) -> bool:
+        """Replace trips ``[i, j)`` by ``pairs`` when that is strictly
+        cheaper and verified (module docstring)."""
+        st = self.stats.setdefault(name, [0, 0])
+        st[0] += 1
+        tiles_i, r_i = state if state is not None else self.state(i)
+        tiles_j = set(tiles_i)
+        for t in self.trips[i:j]:
+            tiles_j.discard(t.p)
+            tiles_j.add(t.q)
+        check = set(tiles_i)
+        for p, q in pairs:
+            if p not in check or q in check:
+                return False
+            check.discard(p)
+            check.add(q)
+        if check != tiles_j:
+            return False
+        tail = self.stand(j) if j < len(self.trips) else None
+        c = self.cost
+        ops = plan_walks(tiles_i, r_i, pairs, w_empty=c.move_empty,
+                         w_loaded=c.move_loaded, tail=tail,
+                         obstacles=self.inst.obstacles)
+        if ops is None:
+            return False
+        new = trips_from_ops(ops)
+        k = len(ops)
+        while k > 0 and ops[k - 1].kind == MOVE:
+            k -= 1
+        walk_in = tuple(op.cell for op in ops[k:])
+        old_cost = sum(self.trip_cost(t) for t in self.trips[i:j])
+        new_cost = sum(self.trip_cost(t) for t in new)
+        if tail is not None:
+            old_cost += c.move_empty * len(self.trips[j].empty)
+            new_cost += c.move_empty * len(walk_in)
+        if new_cost >= old_cost - _EPS:
+            return False
+        try:
+            sub = Instance(frozenset(tiles_i), frozenset(tiles_j), r_i,
+                           name="segment", obstacles=self.inst.obstacles)
+        except InstanceError:
+            return False
+        if not verify(sub, Schedule(r_i, tuple(ops)), self.cost).ok:
+            return False
+        if tail is not None:
+            nxt = self.trips[j]
+            self.trips[j] = Trip(walk_in, nxt.p, nxt.loaded, nxt.q)
+        self.trips[i:j] = new
+        st[1] += 1
+        self.gain[name] = self.gain.get(name, 0.0) + old_cost - new_cost
+        return True
+
+    def pairs(self, i: int, j: int) -> list[tuple[Cell, Cell]]:
+        return [(t.p, t.q) for t in self.trips[i:j]]
+
+
+# ------------------------------------------------------------ moves
+def compact(ts: TripSchedule, rng: random.Random) -> bool:
+    """All walks re-planned as cheapest walks (one segment)."""
+    m = len(ts.trips)
+    return m > 0 and ts.try_segment(0, m, ts.pairs(0, m), "compact")
+
+
+def relay(ts: TripSchedule, rng: random.Random, max_span: int = 400
+          ) -> bool:
+    """One pass over relay pairs (``u → v`` then ``v → w``) in random
+    order; each is merged early, merged late or cancelled when that pays.
+    True when anything improved."""
+    improved = False
+    cand = _relay_pairs(ts, max_span)
+    rng.shuffle(cand)
+    for i, j in cand:
+        if ts.out_of_time():
+            break
+        if j >= len(ts.trips):
+            continue
+        a, b = ts.trips[i], ts.trips[j]
+        if a.q != b.p:
+            continue
+        u, w = a.p, b.q
+        mid = ts.pairs(i + 1, j)
+        options = [mid] if u == w else [
+            [(u, w), *mid],   # carried straight through at the first time
+            [*mid, (u, w)],   # carried at the second time
+        ]
+        for pairs in options:
+            if ts.try_segment(i, j + 1, pairs, "relay"):
+                improved = True
+                break
+    return improved
+
+
+def _relay_pairs(ts: TripSchedule, max_span: int) -> list[tuple[int, int]]:
+    """``(i, j)``: trip ``j`` is the first pickup at trip ``i``'s
+    dropoff cell."""
+    dropped: dict[Cell, int] = {}
+    out = []
+    for k, t in enumerate(ts.trips):
+        i = dropped.pop(t.p, None)
+        if i is not None and k - i <= max_span:
+            out.append((i, k))
+        dropped[t.q] = k
+    return out
+
+
+def reassign(ts: TripSchedule, rng: random.Random, span: int = 12,
+             tries: int = 30) -> bool:
+    """Random pairs of trips ``i < j`` (at most ``span`` apart) swap their
+    dropoff cells or their pickup cells."""
+    improved = False
+    for _ in range(tries):
+        m = len(ts.trips)
+        if m < 2 or ts.out_of_time():
+            break
+        i = rng.randrange(m - 1)
+        j = min(m - 1, i + rng.randint(1, span))
+        pairs = ts.pairs(i, j + 1)
+        (p1, q1), (p2, q2) = pairs[0], pairs[-1]
+        if rng.random() < 0.5:
+            if q1 == q2:
+                continue
+            pairs[0], pairs[-1] = (p1, q2), (p2, q1)
+        else:
+            if p1 == p2:
+                continue
+            pairs[0], pairs[-1] = (p2, q1), (p1, q2)
+        if ts.try_segment(i, j + 1, pairs, "reassign"):
+            improved = True
+    return improved
+
+
+def resequence(ts: TripSchedule, rng: random.Random, span: int = 6,
+               tries: int = 30) -> bool:
+    """Random trips moved up to ``span`` places earlier or later."""
+    improved = False
+    for _ in range(tries):
+        m = len(ts.trips)
+        if m < 2 or ts.out_of_time():
+            break
+        i = rng.randrange(m)
+        k = max(0, min(m - 1, i + rng.choice([-1, 1]) * rng.randint(1, span)))
+        if k == i:
+            continue
+        lo, hi = min(i, k), max(i, k) + 1
+        pairs = ts.pairs(lo, hi)
+        # trip i moves to position k; the others shift by one
+        pairs = (pairs[1:] + pairs[:1]) if i < k else (pairs[-1:]
+                                                       + pairs[:-1])
+        if ts.try_segment(lo, hi, pairs, "resequence"):
+            improved = True
+    return improved
+
+
+Planner = Callable[..., Any]
+
+
+def repair(ts: TripSchedule, rng: random.Random, planners: dict[str, Planner],
+           span: tuple[int, int] = (4, 40), time_limit: float = 1.0
+           ) -> bool:
+    """One window ``C_i → C_j`` re-planned by each planner of
+    ``planners`` (``f(instance, cost=, time_limit=) -> Result``); the
+    cheapest verified replacement is kept when it pays."""
+    m = len(ts.trips)
+    if m < 2:
+        return False
+    w = rng.randint(min(span[0], m), min(span[1], m))
+    i = rng.randrange(0, m - w + 1)
+    j = i + w
+    tiles_i, r_i = ts.state(i)
+    tiles_j = set(tiles_i)
+    for t in ts.trips[i:j]:
+        tiles_j.discard(t.p)
+        tiles_j.add(t.q)
+    if tiles_i == tiles_j:
+        return ts.try_segment(i, j, [], "repair")
+    try:
+        sub = Instance(frozenset(tiles_i), frozenset(tiles_j), r_i,
+                       name="window", obstacles=ts.inst.obstacles)
+    except InstanceError:
+        return False
+    improved = False
+    for name, fn in planners.items():
+        left = min(time_limit, ts.stop - ts.now())
+        if left <= 0:
+            break
+        try:
+            res = fn(sub, cost=ts.cost, time_limit=left)
+        except Exception:  # a broken planner must not stop the search
+            continue
+        if res.schedule is None:
+            continue
+        pairs = res.schedule.trips()
+        if ts.try_segment(i, j, pairs, f"repair_{name}",
+                          state=(tiles_i, r_i)):
+            improved = True
+            break
+    return improved
+
+
+__all__ = ["Trip", "TripSchedule", "compact", "reassign", "relay",
+           "repair", "resequence", "to_ops", "to_trips"]
