@@ -1,12 +1,13 @@
 """Portfolio: the paper's three algorithms, then local search on the
 cheapest schedule until the time limit.
 
-Phase 1 runs CH2C (default options), MWPMexpand (GLC fallback) and GLC,
-each with the time left, then — while less than ``variant_share`` of the
-limit is spent — CH2C with ``bisector="best"`` and every base row. Every
-schedule is replayed by :func:`instances.verify.verify`; the cheapest
-valid one is the incumbent, so the result never costs more than the best
-of the three paper algorithms whenever they finish within the limit.
+Phase 1 runs CH2C (default options), MWPMexpand (GLC fallback) and GLC
+(MWPMexpand first when the boxes overlap), then — while less than
+``variant_share`` of the limit is spent — CH2C with ``bisector="best"``
+and every base row. Every schedule is replayed by
+:func:`instances.verify.verify`; the cheapest valid one is the incumbent,
+so the result never costs more than the best of the three paper
+algorithms whenever they finish within the limit.
 
 Phase 2 improves the incumbent with the neighbourhoods of
 :mod:`solvers.neighbourhoods` (compaction, relay merging, re-assignment,
@@ -30,6 +31,7 @@ from collections.abc import Callable
 from typing import Any
 
 from instances.cost import CostModel
+from instances.generators import separation_case
 from instances.instance import Instance
 from instances.result import Result, Status
 from instances.schedule import Schedule
@@ -48,9 +50,9 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
                 ) -> tuple[list[dict[str, Any]], Schedule | None, float,
                            float]:
     """Phase 1: (per-run rows, best schedule, its cost, the longest
-    verification in seconds). The first run
-    (CH2C) may use all the time left, every other at most ``run_share``
-    of the limit."""
+    verification in seconds). The first run (CH2C, or MWPMexpand when the
+    boxes overlap) may use all the time left, every other at most
+    ``run_share`` of the limit."""
     from heuristics.ch2c import ch2c
     from heuristics.glc import glc
     from heuristics.mwpm import mwpm
@@ -58,6 +60,9 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
     core: list[tuple[str, Callable[..., Result], dict[str, Any]]] = [
         ("ch2c", ch2c, {}), ("mwpm", mwpm, {"fallback": "glc"}),
         ("glc", glc, {})]
+    if separation_case(instance) == "overlap" or instance.obstacles:
+        # CH2C is the slow and costly one there (and fails on obstacles)
+        core = core[1:] + core[:1]
     variants = [("ch2c", ch2c, {"bisector": "best", "base": b})
                 for b in _BASES]
     rows: list[dict[str, Any]] = []
@@ -66,10 +71,11 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
     t_verify = 0.0
     for k, (name, fn, prm) in enumerate(core + variants):
         is_variant = k >= len(core)
-        left = deadline - now()
+        left = deadline - 3.0 * t_verify - now()  # keep the final replays
         if left <= 0 or (is_variant
                          and now() - t0 >= variant_share * limit):
-            rows.append({"algorithm": name, **prm, "status": "skipped"})
+            rows.append({"algorithm": name, **prm, "variant": is_variant,
+                         "status": "skipped"})
             continue
         if k > 0:
             left = min(left, run_share * limit)
@@ -77,10 +83,11 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
         try:
             res = fn(instance, cost=cost, time_limit=left, **prm)
         except Exception as e:  # a broken planner must not stop the rest
-            rows.append({"algorithm": name, **prm, "status": "error",
-                         "reason": str(e)})
+            rows.append({"algorithm": name, **prm, "variant": is_variant,
+                         "status": "error", "reason": str(e)})
             continue
-        row = {"algorithm": name, **prm, "status": res.status.value,
+        row = {"algorithm": name, **prm, "variant": is_variant,
+               "status": res.status.value,
                "time_s": round(now() - s, 3), "cost": None}
         if res.schedule is not None:
             t_v = now()
@@ -229,7 +236,8 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
            "exact_share": exact_share}
     rows, best, best_cost, t_verify = _paper_runs(
         instance, cost, deadline, t0, limit, variant_share, run_share, now)
-    paper = [r["cost"] for r in rows[:3] if r.get("cost") is not None]
+    paper = [r["cost"] for r in rows
+             if not r["variant"] and r.get("cost") is not None]
     meta: dict[str, Any] = {
         "paper": rows, "paper_best": min(paper) if paper else None,
         "start_cost": None if best is None else best_cost,
@@ -300,12 +308,13 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
                             + (0.3 * (1.0 + 100.0 * rate)
                                if gained > 0 else 0.0))
         rounds += 1
-    cand = ts.schedule()
-    v = verify(instance, cand, cost)
-    if v.ok and v.cost <= verified_cost + _EPS:
-        verified, verified_cost = cand, v.cost
-    else:
-        meta["final_replay_failed"] = True
+    if ts.gain:  # something was accepted: replay the whole schedule
+        cand = ts.schedule()
+        v = verify(instance, cand, cost)
+        if v.ok and v.cost <= verified_cost + _EPS:
+            verified, verified_cost = cand, v.cost
+        else:
+            meta["final_replay_failed"] = True
     meta.update({
         "rounds": rounds,
         "time_s": {k: round(v, 3) for k, v in sorted(spent.items())},
