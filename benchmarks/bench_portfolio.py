@@ -61,15 +61,16 @@ def _fmt(vals: list[float]) -> str:
             f" | {max(vals):.3f}")
 
 
-def mode_sets(count: int, limit: float) -> None:
+def mode_sets(count: int, limit: float, sets: tuple[str, ...] = SETS
+              ) -> None:
     print(f"portfolio, first {count} instances per set, {limit:g} s "
           "(wall clock, shared machine)\n")
-    print("| set | n range | portfolio ÷ paper best (mean / median / max)"
-          " | never worse | start (phase 1) ÷ paper best | ÷ best bound"
+    print("| set | n range | ÷ paper best: mean | median | max"
+          " | never worse | phase 1 ÷ paper best | ÷ best bound (mean)"
           " | max wall s |")
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     gains: dict[str, float] = defaultdict(float)
-    for s in SETS:
+    for s in sets:
         rows = []
         for inst in list(read_instances(DATA / f"{s}.jsonl"))[:count]:
             row = _run(inst, limit)
@@ -138,9 +139,10 @@ def main() -> None:
     ap.add_argument("--sizes", default="50,200")
     ap.add_argument("--limits", default="1,3,10,30")
     ap.add_argument("--per-size", type=int, default=1)
+    ap.add_argument("--sets", default=",".join(SETS))
     a = ap.parse_args()
     if a.mode == "sets":
-        mode_sets(a.count, a.time_limit)
+        mode_sets(a.count, a.time_limit, tuple(a.sets.split(",")))
     elif a.mode == "small":
         mode_small(a.count, a.time_limit)
     else:

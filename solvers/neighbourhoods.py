@@ -17,8 +17,8 @@ Neighbourhoods (each returns whether it improved the incumbent):
 - :func:`compact`: every walk re-planned (the whole schedule as one
   segment);
 - :func:`relay`: a tile carried ``u → v`` and later ``v → w`` is carried
-  ``u → w`` once, at the first or at the second time; ``w = u`` cancels
-  both trips;
+  ``u → w`` once, at the first, the second or a random time in between;
+  ``w = u`` cancels both trips;
 - :func:`reassign`: two trips swap their dropoff cells (or their pickup
   cells): the same tiles end in the same cells, matched differently;
 - :func:`resequence`: a trip moved a few places earlier or later;
@@ -220,10 +220,14 @@ def relay(ts: TripSchedule, rng: random.Random, max_span: int = 400
             continue
         u, w = a.p, b.q
         mid = ts.pairs(i + 1, j)
-        options = [mid] if u == w else [
-            [(u, w), *mid],   # carried straight through at the first time
-            [*mid, (u, w)],   # carried at the second time
-        ]
+        if u == w:
+            options = [mid]
+        else:  # carried straight through at the first, the second or a
+            # random time in between
+            k = rng.randint(1, len(mid) - 1) if len(mid) > 1 else 0
+            options = [[(u, w), *mid], [*mid, (u, w)]]
+            if k:
+                options.append([*mid[:k], (u, w), *mid[k:]])
         for pairs in options:
             if ts.try_segment(i, j + 1, pairs, "relay"):
                 improved = True

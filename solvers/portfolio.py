@@ -4,7 +4,7 @@ cheapest schedule until the time limit.
 Phase 1 runs CH2C (default options), MWPMexpand (GLC fallback) and GLC
 (MWPMexpand first when the boxes overlap), then — while less than
 ``variant_share`` of the limit is spent — CH2C with ``bisector="best"``
-and every base row. Every schedule is replayed by
+and every base row (both strategies). Every schedule is replayed by
 :func:`instances.verify.verify`; the cheapest valid one is the incumbent,
 so the result never costs more than the best of the three paper
 algorithms whenever they finish within the limit.
@@ -12,11 +12,11 @@ algorithms whenever they finish within the limit.
 Phase 2 improves the incumbent with the neighbourhoods of
 :mod:`solvers.neighbourhoods` (compaction, relay merging, re-assignment,
 re-sequencing, destroy-and-repair with GLC/MWPMexpand/CH2C on windows)
-and the exact-A* windows of :func:`solvers.lns.improve`, picked by
-adaptive weights (a neighbourhood's weight grows with what it gained) from
-a seeded generator. Every accepted change is verified (segment replay);
-the final schedule is replayed whole and, should that ever fail, the last
-fully verified schedule is returned.
+and the exact-A* windows of :func:`solvers.lns.improve`, picked at random
+(seeded) with odds proportional to each one's recent gain per second.
+Every accepted change is verified (segment replay); the final schedule is
+replayed whole and, should that ever fail, the last fully verified
+schedule is returned.
 
 Reproducibility: the search depends on ``seed`` only, but with a wall
 clock limit the number of rounds depends on the machine; ``max_rounds``
@@ -63,8 +63,9 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
     if separation_case(instance) == "overlap" or instance.obstacles:
         # CH2C is the slow and costly one there (and fails on obstacles)
         core = core[1:] + core[:1]
-    variants = [("ch2c", ch2c, {"bisector": "best", "base": b})
-                for b in _BASES]
+    variants = [("ch2c", ch2c, {"bisector": "best", "base": b,
+                                "strategy": st})
+                for st in ("one_by_one", "all_at_once") for b in _BASES]
     rows: list[dict[str, Any]] = []
     best: Schedule | None = None
     best_cost = float("inf")
@@ -266,7 +267,12 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
     rng = random.Random(seed)
     names = [x for x in neighbourhoods
              if x != "windows" or instance.n <= window_max_n]
-    weights = dict.fromkeys(names, 1.0)
+    # Selection by gain per second: score = (G + g0) / (T + t0) with G,
+    # T the (decaying) gain and seconds of a neighbourhood so far; g0, t0
+    # are priors that keep every neighbourhood alive.
+    g_sum = dict.fromkeys(names, 0.0)
+    t_sum = dict.fromkeys(names, 0.0)
+    g0, t0_prior = 1e-3 * best_cost, 0.2
     rounds = 0
     spent: dict[str, float] = {}
     planners = _repair_planners()
@@ -280,7 +286,8 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
             break
         if max_rounds is not None and rounds >= max_rounds:
             break
-        pick = rng.choices(names, [weights[x] for x in names])[0]
+        pick = rng.choices(names, [(g_sum[x] + g0) / (t_sum[x] + t0_prior)
+                                   for x in names])[0]
         if pick == "compact" and now() + 2 * t_compact > stop:
             continue
         before = ts.total()
@@ -301,12 +308,11 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
         dt = now() - t_pick
         gained = before - ts.total()
         spent[pick] = spent.get(pick, 0.0) + dt
-        # adaptive weights: reward the relative gain per second, decay
-        # otherwise (a floor keeps every neighbourhood alive)
-        rate = gained / max(before, 1.0) / max(dt, 1e-3)
-        weights[pick] = max(0.05, 0.7 * weights[pick]
-                            + (0.3 * (1.0 + 100.0 * rate)
-                               if gained > 0 else 0.0))
+        for x in names:  # old gains count less and less
+            g_sum[x] *= 0.97
+            t_sum[x] *= 0.97
+        g_sum[pick] += gained
+        t_sum[pick] += dt
         rounds += 1
     if ts.gain:  # something was accepted: replay the whole schedule
         cand = ts.schedule()
