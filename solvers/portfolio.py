@@ -197,7 +197,10 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
     neighbourhoods : tuple of str or comma-separated str
         A subset of :data:`NEIGHBOURHOODS` (for ablations).
     max_rounds : int, optional
-        Stop after this many neighbourhood calls (reproducible runs).
+        Stop after this many neighbourhood calls. Also makes the choice of
+        neighbourhoods independent of measured times (each call counts as
+        0.1 s), so that a seed gives identical runs when nothing stops on
+        time (leave out ``windows``, whose A* calls do).
     window_max_n : int
         Exact-A* windows only up to this many tiles (their A* setup is
         slow on large configurations).
@@ -312,7 +315,9 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
             g_sum[x] *= 0.97
             t_sum[x] *= 0.97
         g_sum[pick] += gained
-        t_sum[pick] += dt
+        # with max_rounds (reproducible runs) a call counts as 0.1 s
+        # instead of its measured time, so the choices depend on the seed
+        t_sum[pick] += dt if max_rounds is None else 0.1
         rounds += 1
     if ts.gain:  # something was accepted: replay the whole schedule
         cand = ts.schedule()
