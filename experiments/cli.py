@@ -18,6 +18,7 @@ import json
 import math
 import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
@@ -30,6 +31,12 @@ EXIT_OK, EXIT_INVALID, EXIT_BAD_INPUT, EXIT_NO_SCHEDULE, EXIT_INFEASIBLE = (
 EXIT_INTERNAL = 70
 #: ``show`` refuses ASCII maps larger than this many cells.
 MAX_ASCII_CELLS = 4_000_000
+#: When the command started (``solve --robot bille`` counts its
+#: ``--time-limit`` from here, start-up and loading included).
+_T0 = time.perf_counter()
+#: Seconds kept back from a Bill-E time limit for what the clock above
+#: does not see (interpreter start-up before it, writing, exit).
+BILLE_EXIT_MARGIN = 2.0
 
 
 class CLIError(Exception):
@@ -211,8 +218,13 @@ def cmd_solve(a: argparse.Namespace) -> int:
         if a.robot == "bille":
             from solvers.bille_solve import solve_bille
 
+            limit = a.time_limit
+            if limit is not None and math.isfinite(limit):
+                # the limit holds for the whole command
+                limit = max(0.0, limit - (time.perf_counter() - _T0)
+                            - BILLE_EXIT_MARGIN)
             res = solve_bille(inst, a.algorithm, cost=cost,
-                              time_limit=a.time_limit, seed=a.seed,
+                              time_limit=limit, seed=a.seed,
                               rules=_rules(a), **params)
         else:
             res = solve(inst, a.algorithm, cost=cost,
@@ -263,8 +275,24 @@ def cmd_verify(a: argparse.Namespace) -> int:
 def _rules(a: argparse.Namespace):
     from instances.bille import BilleRules
 
-    return BilleRules(front_clear=not a.no_front_clear,
-                      max_neighbours=a.max_neighbours)
+    try:
+        return BilleRules(front_clear=not a.no_front_clear,
+                          max_neighbours=a.max_neighbours,
+                          assist=not a.no_assist,
+                          assist_cost=a.assist_cost, reach=a.reach)
+    except ValueError as e:
+        raise CLIError(f"bad Bill-E rules: {e}") from None
+
+
+def _assist_cost(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = -1.0
+    if not (v >= 0 and v != float("inf")):
+        raise argparse.ArgumentTypeError(
+            f"must be a finite number >= 0, not {text!r}")
+    return v
 
 
 def _verify_bille(inst: Instance, path: str, rules) -> int:
@@ -328,8 +356,9 @@ def cmd_show(a: argparse.Namespace) -> int:
             raise CLIError(f"invalid schedule: operation {v.index}: "
                            f"{v.reason}", EXIT_INVALID)
     pose = None
+    gait = None
     if a.robot == "bille":
-        from instances.bille import default_pose, from_dict
+        from instances.bille import default_pose, from_dict, verify_gait
 
         p = default_pose(inst)
         if a.schedule:
@@ -337,7 +366,12 @@ def cmd_show(a: argparse.Namespace) -> int:
 
             d = _load_json(_read_text(a.schedule), a.schedule)
             if isinstance(d, dict) and "bille" in d:
-                p, _prims = from_dict(d["bille"])
+                p, prims = from_dict(d["bille"])
+                gait = verify_gait(inst, p.back, p.front, prims, _rules(a))
+                if not gait.ok:
+                    raise CLIError(f"invalid Bill-E schedule: primitive "
+                                   f"{gait.index}: {gait.reason}",
+                                   EXIT_INVALID)
         pose = (p.back, p.front)
     if a.output:
         from experiments import plots
@@ -363,7 +397,34 @@ def cmd_show(a: argparse.Namespace) -> int:
         tiles, robot = replay(inst, sched)
         print(f"after {len(sched)} operations:")
         print(render(inst, tiles, robot))
+    if gait is not None:
+        _show_assists(inst, gait)
     return EXIT_OK
+
+
+def _show_assists(inst: Instance, gait) -> None:
+    """Print the gait counts, list the assisted operations and mark their
+    cells ``A`` on the start map (cells outside it are only listed)."""
+    from instances.ascii import render
+
+    c = gait.counters
+    print(f"Bill-E: {c['primitives']} primitives, {gait.assists} assisted, "
+          f"{gait.hard_locations} hard, gait makespan "
+          f"{gait.gait_makespan:g}")
+    if not gait.assisted:
+        return
+    for i, kind, q in gait.assisted:
+        print(f"  primitive {i}: {kind} at {list(q)}")
+    rows = [list(r) for r in render(inst).splitlines()]
+    cells = inst.start | inst.target | inst.obstacles
+    x0 = min(x for x, _ in cells)
+    y1 = max(y for _, y in cells)
+    for _i, _k, (x, y) in gait.assisted:
+        r, col = y1 - y, x - x0
+        if 0 <= r < len(rows) and 0 <= col < len(rows[r]):
+            rows[r][col] = "A"
+    print("assisted cells (A) on the start map:")
+    print("\n".join("".join(r) for r in rows))
 
 
 def cmd_run(a: argparse.Namespace) -> int:
@@ -474,6 +535,18 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--max-neighbours", action="store_true",
                         help="Bill-E: forbid hard locations (>= 2 "
                              "occupied neighbours)")
+        sp.add_argument("--no-assist", action="store_true",
+                        help="Bill-E: forbid assisted (manual) pickups "
+                             "and dropoffs")
+        sp.add_argument("--assist-cost", type=_assist_cost, default=10.0,
+                        metavar="K",
+                        help="Bill-E: weight of one assisted operation "
+                             "(default 10)")
+        sp.add_argument("--reach", choices=["sides", "front"],
+                        default="sides",
+                        help="Bill-E: cells the gripper handles: front, "
+                             "left and right of the front foot (sides, "
+                             "default) or only in front")
 
     s = sub.add_parser("solve", help="run an algorithm, write a schedule")
     add_instance(s)
@@ -516,6 +589,7 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--robot", choices=["abstract", "bille"],
                     default="abstract",
                     help="bille: draw the two feet and the heading")
+    add_bille_rules(sh)
     sh.set_defaults(func=cmd_show)
 
     def add_parallel(sp: argparse.ArgumentParser) -> None:

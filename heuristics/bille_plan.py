@@ -80,6 +80,7 @@ from instances.config import components, removable_tiles
 from instances.geometry import Cell, bounding_box, manhattan, neighbours
 from instances.instance import Instance, InstanceError
 from instances.result import Status
+from lower_bounds.gait import gait_lower_bound
 
 Trip = tuple[Cell, Cell]
 
@@ -261,7 +262,6 @@ def bille_plan(instance: Instance, *, cost=None,
     res.counters = conv.counters
     res.trips = list(trips)
     res.meta["hard_locations"] = conv.hard_locations
-    from solvers.bille_astar import gait_lower_bound
     res.lower_bound = gait_lower_bound(instance, rules)
     return _done(res, t0)
 

@@ -3,9 +3,8 @@ hardware rules, the gait verifier and the abstract → gait converter.
 
 The inchworm robot stands with a back foot ``b`` and a front foot ``f`` on
 two adjacent tiles; its heading is ``h = f − b`` and the gripper sits on the
-front foot, so it lifts and places only at ``q = f + h``. The primitives
-(exactly MODEL.md §2's table; ``R_cw(x, y) = (y, −x)``,
-``R_ccw(x, y) = (−y, x)``):
+front foot. The primitives (exactly MODEL.md §2's table;
+``R_cw(x, y) = (y, −x)``, ``R_ccw(x, y) = (−y, x)``):
 
 ==============  =====================  ==================
 primitive       new (back, front)      needs a tile at
@@ -15,20 +14,33 @@ backward        (b−h, b)               b−h
 front_cw/ccw    (b, b+R(h))            b+R(h)
 forward_cw/ccw  (f, f+R(h))            f+R(h)
 turn_cw/ccw     (b, b−h)               b−h
-pickup          unchanged, lifts f+h   f+h; C∖{f+h} connected
-dropoff         unchanged, fills f+h   f+h empty
+pickup          unchanged, lifts q     q; C∖{q} connected
+dropoff         unchanged, fills q     q empty
 ==============  =====================  ==================
 
-While carrying, the carried tile is not a tile. Rules (:class:`BilleRules`):
-``front_clear`` forbids handling ``q`` while ``q+h`` holds a tile;
-a location with ≥ 2 occupied neighbours other than ``f`` is *hard* — always
-counted, forbidden under ``max_neighbours``.
+Handling cells (:class:`BilleRules`): with ``reach="sides"`` (default) an
+unassisted pickup/dropoff handles ``q ∈ {f+h, f+R_cw(h), f+R_ccw(h)}``,
+with ``reach="front"`` only ``q = f+h``. ``front_clear`` forbids handling
+``q`` while ``q+h`` holds a tile; a location with ≥ 2 occupied neighbours
+other than ``f`` is *hard* — counted, forbidden under ``max_neighbours``.
+With ``assist`` (default on) an *assisted* pickup/dropoff
+(``assisted_pickup`` / ``assisted_dropoff``) handles any cell adjacent to
+``f`` other than ``b``, ignores ``front_clear`` and ``max_neighbours``
+(a person does it, so it is never counted as hard) and weighs
+``assist_cost``.
+
+A primitive is a name, or for handling a ``(name, cell)`` pair (JSON
+``["pickup", [x, y]]``); a bare ``"pickup"``/``"dropoff"`` means
+``q = f+h``; assisted ones must name their cell. While carrying, the
+carried tile is not a tile.
 
 Facts used by the bounds and tests [P] (proved in the docstrings of
 :func:`trip_lower_bound` and :func:`chain_bound`): every locomotion primitive
-moves the pose's midpoint ``(b+f)/2`` by exactly 1 in L1, and a trip over
-``d ≥ 1`` cells needs ≥ ``max(1, d − 3)`` locomotion primitives between its
-pickup and dropoff.
+moves the pose's midpoint ``(b+f)/2`` by exactly 1 in L1, every handling
+cell lies at L1 distance 1.5 from it, and a trip over ``d ≥ 1`` cells needs
+≥ ``max(0, d − 3)`` locomotion primitives between its pickup and dropoff
+(≥ 1 unless both cells touch the front foot, i.e. ``d = 2`` with side
+handling).
 """
 
 from __future__ import annotations
@@ -51,12 +63,29 @@ FRONT_CW, FRONT_CCW = "front_cw", "front_ccw"
 FORWARD_CW, FORWARD_CCW = "forward_cw", "forward_ccw"
 TURN_CW, TURN_CCW = "turn_cw", "turn_ccw"
 PICKUP, DROPOFF = "pickup", "dropoff"
+ASSISTED_PICKUP, ASSISTED_DROPOFF = "assisted_pickup", "assisted_dropoff"
 
 #: The eight locomotion primitives, in the (deterministic) search order.
 LOCOMOTION: tuple[str, ...] = (FORWARD, BACKWARD, FRONT_CW, FRONT_CCW,
                                FORWARD_CW, FORWARD_CCW, TURN_CW, TURN_CCW)
-#: All ten primitives.
+#: The ten unassisted primitives (the keys ``weights`` may set).
 PRIMITIVES: tuple[str, ...] = (*LOCOMOTION, PICKUP, DROPOFF)
+#: The two assisted handling primitives (they weigh ``assist_cost``).
+ASSISTED: tuple[str, ...] = (ASSISTED_PICKUP, ASSISTED_DROPOFF)
+#: Every primitive name.
+ALL_PRIMITIVES: tuple[str, ...] = (*PRIMITIVES, *ASSISTED)
+#: Handling names and whether they are pickups.
+HANDLING: dict[str, bool] = {PICKUP: True, DROPOFF: False,
+                             ASSISTED_PICKUP: True, ASSISTED_DROPOFF: False}
+REACHES = ("sides", "front")
+
+#: A primitive: a name, or ``(name, cell)`` for a handling primitive.
+Prim = str | tuple[str, Cell]
+
+
+def prim_name(prim: Prim) -> str:
+    """The name of a primitive token."""
+    return prim if isinstance(prim, str) else prim[0]
 
 
 def r_cw(h: Cell) -> Cell:
@@ -81,7 +110,7 @@ class Pose(NamedTuple):
 
     @property
     def target(self) -> Cell:
-        """The gripper cell ``q = f + h``."""
+        """The front gripper cell ``q = f + h``."""
         (bx, by), (fx, fy) = self.back, self.front
         return (2 * fx - bx, 2 * fy - by)
 
@@ -90,6 +119,14 @@ class Pose(NamedTuple):
         ``front_clear`` cell)."""
         (bx, by), (fx, fy) = self.back, self.front
         return (3 * fx - 2 * bx, 3 * fy - 2 * by)
+
+    def around(self) -> tuple[Cell, Cell, Cell]:
+        """The three cells adjacent to the front foot other than the back
+        foot: ``f+h, f+R_cw(h), f+R_ccw(h)`` (reach ``sides``, and where an
+        assisted operation may handle)."""
+        (bx, by), (fx, fy) = self.back, self.front
+        hx, hy = fx - bx, fy - by
+        return ((fx + hx, fy + hy), (fx + hy, fy - hx), (fx - hy, fy + hx))
 
 
 def locomote(pose: Pose, prim: str) -> tuple[Pose, Cell]:
@@ -122,6 +159,11 @@ def locomote(pose: Pose, prim: str) -> tuple[Pose, Cell]:
     raise ValueError(f"unknown locomotion primitive {prim!r}")
 
 
+def _weight_ok(v: Any) -> bool:
+    return (not isinstance(v, bool) and isinstance(v, (int, float))
+            and math.isfinite(v) and v >= 0)
+
+
 @dataclass(frozen=True)
 class BilleRules:
     """Hardware rules and primitive weights of the gait model.
@@ -129,56 +171,101 @@ class BilleRules:
     Parameters
     ----------
     front_clear : bool
-        Forbid a pickup/dropoff at ``q = f+h`` while a tile lies at ``q+h``
-        (on by default, MODEL.md §2).
+        Forbid an unassisted pickup/dropoff at ``q`` while a tile lies at
+        ``q+h`` (on by default, MODEL.md §2).
     max_neighbours : bool
         Forbid *hard* locations (≥ 2 occupied neighbours besides ``f``);
-        they are counted either way.
+        they are counted either way (unassisted operations only).
     weights : mapping primitive → non-negative float
         Missing primitives weigh 1. The gait makespan is the weighted sum.
+    assist : bool
+        Allow assisted pickups/dropoffs (default on; ``--no-assist``).
+    assist_cost : float
+        Weight of one assisted operation (default 10).
+    reach : ``"sides"`` (default) or ``"front"``
+        Cells an unassisted gripper handles: front, left and right of the
+        front foot, or only ``f+h``.
     """
 
     front_clear: bool = True
     max_neighbours: bool = False
     weights: Mapping[str, float] = field(default_factory=dict)
+    assist: bool = True
+    assist_cost: float = 10.0
+    reach: str = "sides"
 
     def __post_init__(self) -> None:
         w = dict(self.weights)
         for k, v in w.items():
+            if k in ASSISTED:
+                raise ValueError(f"{k} weighs assist_cost; do not set it in "
+                                 "weights")
             if k not in PRIMITIVES:
                 raise ValueError(f"unknown primitive {k!r} in weights")
-            if (isinstance(v, bool) or not isinstance(v, (int, float))
-                    or not math.isfinite(v) or v < 0):
+            if not _weight_ok(v):
                 raise ValueError(f"weight of {k} must be finite and >= 0")
+        if not _weight_ok(self.assist_cost):
+            raise ValueError("assist_cost must be finite and >= 0")
+        if self.reach not in REACHES:
+            raise ValueError(f"reach must be one of {', '.join(REACHES)}")
         object.__setattr__(self, "weights", w)
+        object.__setattr__(self, "assist_cost", float(self.assist_cost))
 
     def weight(self, prim: str) -> float:
+        if prim in ASSISTED:
+            return self.assist_cost
         return self.weights.get(prim, 1.0)
 
     @property
     def is_unit(self) -> bool:
         return all(self.weight(p) == 1 for p in PRIMITIVES)
 
+    @property
+    def side_handling(self) -> bool:
+        """Can a handling cell be beside the front foot (reach ``sides``
+        or assists on)?"""
+        return self.reach == "sides" or self.assist
+
+    def min_weight(self) -> float:
+        """The smallest weight of any primitive usable under these rules."""
+        ws = [self.weight(p) for p in PRIMITIVES]
+        if self.assist:
+            ws.append(self.assist_cost)
+        return min(ws)
+
     def to_dict(self) -> dict[str, Any]:
         return {"front_clear": self.front_clear,
                 "max_neighbours": self.max_neighbours,
-                "weights": dict(self.weights)}
+                "weights": dict(self.weights), "assist": self.assist,
+                "assist_cost": self.assist_cost, "reach": self.reach}
 
 
 def handling_check(tiles: Collection[Cell], pose: Pose, rules: BilleRules,
                    *, pickup: bool, obstacles: Collection[Cell] = (),
-                   check_connected: bool = True) -> tuple[str | None, bool]:
-    """Check a pickup (``pickup=True``) or dropoff at ``q = f+h``.
+                   check_connected: bool = True, q: Cell | None = None,
+                   assisted: bool = False) -> tuple[str | None, bool]:
+    """Check a pickup (``pickup=True``) or dropoff at ``q`` (default the
+    front cell ``f+h``) from ``pose``, assisted or not.
 
     ``tiles`` is the current configuration (the carried tile not in it).
     Returns ``(rule, hard)``: ``rule`` is ``None`` when legal, else a short
-    code (``"empty"``, ``"occupied"``, ``"obstacle"``, ``"front_clear"``,
-    ``"max_neighbours"``, ``"cut_tile"``); ``hard`` tells whether ``q`` has
-    ≥ 2 occupied neighbours besides the front foot. The load state is the
-    caller's business.
+    code (``"reach"``, ``"assist_off"``, ``"empty"``, ``"occupied"``,
+    ``"obstacle"``, ``"front_clear"``, ``"max_neighbours"``,
+    ``"cut_tile"``); ``hard`` tells whether an unassisted ``q`` has ≥ 2
+    occupied neighbours besides the front foot (always ``False`` for an
+    assisted operation). The load state is the caller's business.
     """
-    q = pose.target
     f = pose.front
+    if q is None:
+        q = pose.target
+    around = pose.around()
+    if assisted:
+        if not rules.assist:
+            return "assist_off", False
+        if q not in around:
+            return "reach", False
+    elif q != around[0] and (rules.reach == "front" or q not in around):
+        return "reach", False
     if pickup:
         if q not in tiles:
             return "empty", False
@@ -187,18 +274,69 @@ def handling_check(tiles: Collection[Cell], pose: Pose, rules: BilleRules,
             return "occupied", False
         if q in obstacles:
             return "obstacle", False
-    hx, hy = pose.heading
-    hard = sum(1 for c in neighbours(q) if c != f and c in tiles) >= 2
-    if rules.front_clear and (q[0] + hx, q[1] + hy) in tiles:
-        return "front_clear", hard
-    if hard and rules.max_neighbours:
-        return "max_neighbours", hard
+    hard = False
+    if not assisted:
+        hx, hy = pose.heading
+        hard = sum(1 for c in neighbours(q) if c != f and c in tiles) >= 2
+        if rules.front_clear and (q[0] + hx, q[1] + hy) in tiles:
+            return "front_clear", hard
+        if hard and rules.max_neighbours:
+            return "max_neighbours", hard
     if pickup and check_connected:
         rest = set(tiles)
         rest.discard(q)
         if not is_connected(rest):
             return "cut_tile", hard
     return None, hard
+
+
+def handling_token(name: str, q: Cell, pose: Pose) -> Prim:
+    """The primitive token for handling ``q`` from ``pose``: a bare name
+    for an unassisted operation at ``f+h``, else ``(name, q)``."""
+    if name in (PICKUP, DROPOFF) and q == pose.target:
+        return name
+    return (name, q)
+
+
+def handling_options(stand: Collection[Cell], tiles: Collection[Cell],
+                     q: Cell, rules: BilleRules, *, pickup: bool,
+                     obstacles: Collection[Cell] = ()
+                     ) -> tuple[list[tuple[Pose, Prim, float]], list[str]]:
+    """Every pose with both feet on ``stand`` that can handle ``q``, with
+    the cheapest legal primitive token there and its weight.
+
+    ``tiles`` is the configuration the rules look at (with ``q`` for a
+    pickup). Connectivity is the caller's business. Returns
+    ``(options, rules that blocked)``; poses in a fixed order (front foot
+    +x, +y, −x, −y of ``q``, then back foot likewise).
+    """
+    out: list[tuple[Pose, Prim, float]] = []
+    why: list[str] = []
+    name, aname = (PICKUP, ASSISTED_PICKUP) if pickup else (DROPOFF,
+                                                            ASSISTED_DROPOFF)
+    w, wa = rules.weight(name), rules.assist_cost
+    for f in neighbours(q):
+        if f not in stand:
+            continue
+        for b in neighbours(f):
+            if b == q or b not in stand:
+                continue
+            pose = Pose(b, f)
+            best: tuple[Prim, float] | None = None
+            rule, _hard = handling_check(tiles, pose, rules, pickup=pickup,
+                                         obstacles=obstacles,
+                                         check_connected=False, q=q)
+            if rule is None:
+                best = (handling_token(name, q, pose), w)
+            elif rule != "reach":
+                why.append(rule)
+            if rules.assist and (best is None or wa < w) and handling_check(
+                    tiles, pose, rules, pickup=pickup, obstacles=obstacles,
+                    check_connected=False, q=q, assisted=True)[0] is None:
+                best = ((aname, q), wa)
+            if best is not None:
+                out.append((pose, *best))
+    return out, why
 
 
 def default_pose(instance: Instance) -> Pose:
@@ -222,11 +360,12 @@ def default_pose(instance: Instance) -> Pose:
 class GaitVerdict:
     """The gait verifier's answer.
 
-    ``counters`` has one entry per primitive plus ``locomotion``,
-    ``primitives`` (total count), ``pairs``, ``hard_locations`` and
-    ``tile_displacement``; ``gait_makespan`` is the weighted primitive sum.
-    On failure ``index`` is the 0-based index of the first illegal
-    primitive (the number of primitives for end-of-sequence errors).
+    ``counters`` has one entry per primitive name plus ``locomotion``,
+    ``primitives`` (total count), ``assists``, ``pairs``,
+    ``hard_locations`` and ``tile_displacement``; ``gait_makespan`` is the
+    weighted primitive sum (assisted ones weigh ``assist_cost``). On
+    failure ``index`` is the 0-based index of the first illegal primitive
+    (the number of primitives for end-of-sequence errors).
     """
 
     ok: bool
@@ -236,6 +375,11 @@ class GaitVerdict:
     hard_cells: list[tuple[int, Cell]] = field(default_factory=list)
     index: int | None = None
     reason: str | None = None
+    assisted: list[tuple[int, str, Cell]] = field(default_factory=list)
+
+    @property
+    def assists(self) -> int:
+        return len(self.assisted)
 
     def to_dict(self) -> dict[str, Any]:
         if not self.ok:
@@ -243,17 +387,44 @@ class GaitVerdict:
                     "reason": self.reason}
         return {"valid": True, "gait_makespan": self.gait_makespan,
                 "hard_locations": self.hard_locations,
+                "assists": self.assists,
+                "assisted": [[i, k, list(c)] for i, k, c in self.assisted],
                 "counters": dict(self.counters)}
 
 
 def zero_counters() -> dict[str, int]:
     """The counters of the empty primitive sequence."""
-    return dict.fromkeys((*PRIMITIVES, "locomotion", "primitives", "pairs",
-                          "hard_locations", "tile_displacement"), 0)
+    return dict.fromkeys((*ALL_PRIMITIVES, "locomotion", "primitives",
+                          "assists", "pairs", "hard_locations",
+                          "tile_displacement"), 0)
+
+
+def _parse_token(prim: Any, pose: Pose) -> tuple[str, Cell | None, str]:
+    """``(name, handling cell or None, error text or "")``."""
+    if isinstance(prim, str):
+        if prim in LOCOMOTION:
+            return prim, None, ""
+        if prim in (PICKUP, DROPOFF):
+            return prim, pose.target, ""
+        if prim in ASSISTED:
+            return prim, None, f"{prim} must name its cell"
+        return "", None, f"unknown primitive {prim!r}"
+    if (isinstance(prim, (tuple, list)) and len(prim) == 2
+            and isinstance(prim[0], str)):
+        name = prim[0]
+        if name not in HANDLING:
+            return "", None, f"only pickups and dropoffs name a cell, not " \
+                             f"{name!r}"
+        try:
+            q = as_cell(prim[1], f"{name} cell")
+        except InstanceError as e:
+            return "", None, str(e)
+        return name, q, ""
+    return "", None, f"unknown primitive {prim!r}"
 
 
 def verify_gait(instance: Instance, back: Cell, front: Cell,
-                primitives: Sequence[str], rules: BilleRules | None = None,
+                primitives: Sequence[Prim], rules: BilleRules | None = None,
                 *, strict_start: bool = True) -> GaitVerdict:
     """Replay a Bill-E primitive sequence and check every primitive.
 
@@ -264,15 +435,17 @@ def verify_gait(instance: Instance, back: Cell, front: Cell,
         The start pose. With ``strict_start`` (default) it must be
         :func:`default_pose` of the instance; otherwise any two adjacent
         start tiles.
-    primitives : sequence of primitive names (:data:`PRIMITIVES`)
+    primitives : sequence of primitive tokens (names, or ``(name, cell)``
+        for pickups and dropoffs; see the module docstring)
     rules : BilleRules, default ``BilleRules()``
 
     Returns
     -------
     GaitVerdict
-        Counters, weighted gait makespan and hard locations; or the index
-        and reason of the first illegal primitive. The final shape must
-        equal the target with the robot not carrying.
+        Counters, weighted gait makespan, hard locations and the assisted
+        operations ``(index, name, cell)``; or the index and reason of the
+        first illegal primitive. The final shape must equal the target
+        with the robot not carrying.
     """
     rules = rules or BilleRules()
     tiles = set(instance.start)
@@ -299,45 +472,49 @@ def verify_gait(instance: Instance, back: Cell, front: Cell,
     if pose.front not in neighbours(pose.back):
         return GaitVerdict(False, index=0,
                            reason="start feet must be on adjacent tiles")
-    counts = dict.fromkeys(PRIMITIVES, 0)
+    counts = dict.fromkeys(ALL_PRIMITIVES, 0)
     carrying: Cell | None = None
     hard: list[tuple[int, Cell]] = []
+    assisted: list[tuple[int, str, Cell]] = []
     disp = 0
     total = 0.0
 
     def fail(i: int, why: str) -> GaitVerdict:
         return GaitVerdict(False, index=i, reason=why)
 
-    for i, prim in enumerate(prims):
-        if prim in LOCOMOTION:
+    for i, tok in enumerate(prims):
+        prim, q, err = _parse_token(tok, pose)
+        if err:
+            return fail(i, err)
+        if q is None:
             new, c = locomote(pose, prim)
             if c not in tiles:
                 why = "the carried tile's cell" if c == carrying else ""
                 return fail(i, f"{prim} needs a tile at {list(c)}"
                                + (f" ({why})" if why else ""))
             pose = new
-        elif prim in (PICKUP, DROPOFF):
-            q = pose.target
-            if prim == PICKUP and carrying is not None:
-                return fail(i, f"pickup {list(q)} while carrying a tile")
-            if prim == DROPOFF and carrying is None:
-                return fail(i, f"dropoff {list(q)} while not carrying")
+        else:
+            pick = HANDLING[prim]
+            if pick and carrying is not None:
+                return fail(i, f"{prim} {list(q)} while carrying a tile")
+            if not pick and carrying is None:
+                return fail(i, f"{prim} {list(q)} while not carrying")
             rule, is_hard = handling_check(
-                tiles, pose, rules, pickup=prim == PICKUP,
-                obstacles=instance.obstacles)
+                tiles, pose, rules, pickup=pick, obstacles=instance.obstacles,
+                q=q, assisted=prim in ASSISTED)
             if rule is not None:
-                return fail(i, _rule_text(rule, prim, q, pose))
+                return fail(i, _rule_text(rule, prim, q, pose, rules))
             if is_hard:
                 hard.append((i, q))
-            if prim == PICKUP:
+            if prim in ASSISTED:
+                assisted.append((i, prim, q))
+            if pick:
                 tiles.remove(q)
                 carrying = q
             else:
                 tiles.add(q)
                 disp += abs(q[0] - carrying[0]) + abs(q[1] - carrying[1])
                 carrying = None
-        else:
-            return fail(i, f"unknown primitive {prim!r}")
         counts[prim] += 1
         total += rules.weight(prim)
     n = len(prims)
@@ -350,36 +527,52 @@ def verify_gait(instance: Instance, back: Cell, front: Cell,
     counters = dict(counts)
     counters["locomotion"] = sum(counts[p] for p in LOCOMOTION)
     counters["primitives"] = n
-    counters["pairs"] = counts[DROPOFF]
+    counters["assists"] = len(assisted)
+    counters["pairs"] = counts[DROPOFF] + counts[ASSISTED_DROPOFF]
     counters["hard_locations"] = len(hard)
     counters["tile_displacement"] = disp
-    return GaitVerdict(True, counters, total, len(hard), hard)
+    return GaitVerdict(True, counters, total, len(hard), hard,
+                       assisted=assisted)
 
 
-def _rule_text(rule: str, prim: str, q: Cell, pose: Pose) -> str:
+def _rule_text(rule: str, prim: str, q: Cell, pose: Pose,
+               rules: BilleRules) -> str:
     h = list(pose.heading)
     front = [q[0] + h[0], q[1] + h[1]]
+    where = ("any cell next to the front foot but the back foot"
+             if prim in ASSISTED or rules.reach == "sides" else
+             "only the cell in front of the front foot")
     return {
-        "empty": f"pickup of empty cell {list(q)}",
-        "occupied": f"dropoff on a tile at {list(q)}",
-        "obstacle": f"dropoff on obstacle {list(q)}",
+        "reach": f"{prim} at {list(q)} out of reach from back "
+                 f"{list(pose.back)} front {list(pose.front)} ({where}; "
+                 f"reach={rules.reach})",
+        "assist_off": f"{prim} at {list(q)}: assisted operations are off "
+                      "(--no-assist)",
+        "empty": f"{prim} of empty cell {list(q)}",
+        "occupied": f"{prim} on a tile at {list(q)}",
+        "obstacle": f"{prim} on obstacle {list(q)}",
         "front_clear": f"{prim} at {list(q)} blocked by front_clear: a tile "
                        f"lies in front at {front}",
         "max_neighbours": f"{prim} at {list(q)} forbidden by max_neighbours:"
                           " >= 2 occupied neighbours besides the front foot",
-        "cut_tile": f"pickup of cut tile {list(q)} disconnects the "
+        "cut_tile": f"{prim} of cut tile {list(q)} disconnects the "
                     "configuration",
     }[rule]
 
 
 # ---------------------------------------------------------------- JSON
-def to_dict(pose: Pose, primitives: Iterable[str]) -> dict[str, Any]:
+def token_to_json(prim: Prim) -> Any:
+    """A primitive token as JSON: a name, or ``[name, [x, y]]``."""
+    return prim if isinstance(prim, str) else [prim[0], list(prim[1])]
+
+
+def to_dict(pose: Pose, primitives: Iterable[Prim]) -> dict[str, Any]:
     """The schedule's ``"bille"`` block of MODEL.md §3."""
     return {"back": list(pose.back), "front": list(pose.front),
-            "primitives": list(primitives)}
+            "primitives": [token_to_json(p) for p in primitives]}
 
 
-def from_dict(d: Any) -> tuple[Pose, list[str]]:
+def from_dict(d: Any) -> tuple[Pose, list[Prim]]:
     """Parse a ``"bille"`` block; raises :class:`InstanceError`."""
     if not isinstance(d, Mapping):
         raise InstanceError("bille must be an object")
@@ -390,11 +583,24 @@ def from_dict(d: Any) -> tuple[Pose, list[str]]:
     back = as_cell(d["back"], "bille back")
     front = as_cell(d["front"], "bille front")
     prims = d["primitives"]
-    if not isinstance(prims, list) or not all(
-            isinstance(p, str) and p in PRIMITIVES for p in prims):
-        raise InstanceError(
-            f"bille primitives must be a list of {', '.join(PRIMITIVES)}")
-    return Pose(back, front), list(prims)
+    if not isinstance(prims, list):
+        raise InstanceError("bille primitives must be a list")
+    out: list[Prim] = []
+    for i, p in enumerate(prims):
+        if isinstance(p, str) and p in ALL_PRIMITIVES:
+            if p in ASSISTED:
+                raise InstanceError(f"bille primitive {i}: {p} must name "
+                                    f'its cell, ["{p}", [x, y]]')
+            out.append(p)
+        elif (isinstance(p, list) and len(p) == 2 and isinstance(p[0], str)
+              and p[0] in HANDLING):
+            out.append((p[0], as_cell(p[1], f"bille primitive {i} cell")))
+        else:
+            raise InstanceError(
+                f"bille primitive {i} ({p!r}) must be one of "
+                f"{', '.join(PRIMITIVES)} or [name, [x, y]] for "
+                f"{', '.join(HANDLING)}")
+    return Pose(back, front), out
 
 
 # ---------------------------------------------------------------- search
@@ -481,7 +687,7 @@ class TripPlan:
     included).
     """
 
-    ends: dict[Pose, tuple[float, Pose, list[str]]]
+    ends: dict[Pose, tuple[float, Pose, list[Prim]]]
     rule: str | None = None
     reason: str | None = None
 
@@ -492,72 +698,66 @@ def plan_trip(tiles: Collection[Cell], sources: Mapping[Pose, float],
               layer0: tuple[dict, dict] | None = None) -> TripPlan:
     """The two-layer search of ALGORITHMS.md §8 for one trip ``p → q``.
 
-    Layer 0: poses on ``tiles``; pickup edges at poses facing ``p`` that
-    pass the rules lead to layer 1 (poses on ``tiles ∖ {p}``); goals are
-    layer-1 poses facing ``q`` that pass the dropoff rules. Dijkstra with
-    the primitive weights (BFS order for unit weights), multi-source with
-    the given source costs, so chaining trips is an exact DP over the ≤ 4
-    end poses per trip. ``p`` must be removable (checked once by the
-    caller). ``layer0`` may pass a precomputed ``pose_distances`` result
-    for the same sources.
+    Layer 0: poses on ``tiles``; pickup edges (unassisted where the rules
+    and ``reach`` allow, assisted where ``assist`` is on, the cheaper of
+    the two per pose: :func:`handling_options`) lead to layer 1 (poses on
+    ``tiles ∖ {p}``); goals are layer-1 poses that can drop at ``q``.
+    Dijkstra with the primitive weights, multi-source with the given
+    source costs, so chaining trips is an exact DP over the end poses of
+    each trip. ``p`` must be removable (checked once by the caller).
+    ``layer0`` may pass a precomputed ``pose_distances`` result for the
+    same sources.
     """
     tiles = tiles if isinstance(tiles, (set, frozenset)) else set(tiles)
     rest = set(tiles)
     rest.discard(p)
-    picks = []
-    pick_rules = []
-    for pose in poses_facing(rest, p):
-        rule, _hard = handling_check(tiles, pose, rules, pickup=True,
-                                     check_connected=False)
-        pick_rules.append(rule)
-        if rule is None:
-            picks.append(pose)
+    picks, pick_rules = handling_options(rest, tiles, p, rules, pickup=True)
     if not picks:
         if not pick_rules:
             return TripPlan({}, "no_pose", (
-                f"no pose faces the pickup cell {list(p)} (it needs tiles "
-                f"at p-h and p-2h for some heading h)"))
+                f"no pose can reach the pickup cell {list(p)} (reach="
+                f"{rules.reach}, assist={'on' if rules.assist else 'off'})"))
         rule = ("front_clear" if "front_clear" in pick_rules
                 else "max_neighbours")
         return TripPlan({}, rule, _block_text(rule, "pickup", p))
-    drops = []
-    drop_rules = []
-    for pose in poses_facing(rest, q):
-        rule, _hard = handling_check(rest, pose, rules, pickup=False,
-                                     obstacles=obstacles)
-        drop_rules.append(rule)
-        if rule is None:
-            drops.append(pose)
+    drops, drop_rules = handling_options(rest, rest, q, rules, pickup=False,
+                                         obstacles=obstacles)
     if not drops:
         if not drop_rules:
             return TripPlan({}, "no_pose", (
-                f"no pose faces the dropoff cell {list(q)} after the pickup "
-                f"(it needs tiles at q-h and q-2h for some heading h)"))
+                f"no pose can reach the dropoff cell {list(q)} after the "
+                f"pickup (reach={rules.reach}, assist="
+                f"{'on' if rules.assist else 'off'})"))
         rule = next(r for r in ("occupied", "obstacle", "front_clear",
                                 "max_neighbours") if r in drop_rules)
         return TripPlan({}, rule, _block_text(rule, "dropoff", q))
     if layer0 is None:
-        layer0 = pose_distances(tiles, sources, rules, goals=picks)
+        layer0 = pose_distances(tiles, sources, rules,
+                                goals=[x[0] for x in picks])
     d0, par0 = layer0
-    wp = rules.weight(PICKUP)
-    src1 = {pose: d0[pose] + wp for pose in picks if pose in d0}
+    src1: dict[Pose, float] = {}
+    pick_tok: dict[Pose, Prim] = {}
+    for pose, tok, w in picks:
+        if pose in d0:
+            src1[pose] = d0[pose] + w
+            pick_tok[pose] = tok
     if not src1:
         return TripPlan({}, "unreachable", (
-            f"no pose that can pick up {list(p)} is reachable"))
-    d1, par1 = pose_distances(rest, src1, rules, goals=drops)
-    wd = rules.weight(DROPOFF)
-    ends: dict[Pose, tuple[float, Pose, list[str]]] = {}
-    for pose in drops:
+            f"the feet cannot walk to any pose that can pick up {list(p)}"))
+    d1, par1 = pose_distances(rest, src1, rules,
+                              goals=[x[0] for x in drops])
+    ends: dict[Pose, tuple[float, Pose, list[Prim]]] = {}
+    for pose, tok, w in drops:
         if pose not in d1:
             continue
         mid, prims1 = unwind(par1, pose)
         src, prims0 = unwind(par0, mid)
-        ends[pose] = (d1[pose] + wd, src,
-                      [*prims0, PICKUP, *prims1, DROPOFF])
+        ends[pose] = (d1[pose] + w, src,
+                      [*prims0, pick_tok[mid], *prims1, tok])
     if not ends:
         return TripPlan({}, "unreachable", (
-            f"no pose that can drop at {list(q)} is reachable after "
-            f"picking up {list(p)}"))
+            f"the feet cannot walk from a pose that picks up {list(p)} to "
+            f"one that can drop at {list(q)}"))
     return TripPlan(ends)
 
 
@@ -586,7 +786,7 @@ class ConvertResult:
     """
 
     ok: bool
-    primitives: list[str] = field(default_factory=list)
+    primitives: list[Prim] = field(default_factory=list)
     start: Pose | None = None
     trip: int | None = None
     trip_cells: tuple[Cell, Cell] | None = None
@@ -606,6 +806,7 @@ class ConvertResult:
         return {"ok": True, "bille": to_dict(self.start, self.primitives),
                 "gait_makespan": self.gait_makespan,
                 "hard_locations": self.hard_locations,
+                "assists": self.counters.get("assists", 0),
                 "counters": dict(self.counters)}
 
 
@@ -616,12 +817,17 @@ def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
     in order, from ``start`` (default :func:`default_pose`).
 
     Exact: one multi-source two-layer Dijkstra per trip whose sources are
-    the previous trip's ≤ 4 end poses with their costs, i.e. a DP over end
-    poses, so the result is the cheapest over the *whole* sequence, not
-    per trip greedily. O(n log n) per trip (≤ 4n poses per layer, 8
-    successors each). The trips are validated first (pickup cell a
-    removable tile, dropoff cell empty and not an obstacle, final shape =
-    target).
+    the previous trip's end poses (≤ 12) with their costs, i.e. a DP over
+    end poses, so the result is the cheapest over the *whole* sequence
+    (primitives + ``assist_cost`` × assists), not per trip greedily;
+    assisted operations appear only where they are cheaper or the only
+    way. O(n log n) per trip (≤ 4n poses per layer, 8 successors each).
+    With assists on, every trip of a valid abstract schedule has a
+    handling pose (the abstract robot's cell as front foot, another tile
+    neighbour of it as back foot), so a failure (``rule="unreachable"``)
+    means the feet cannot walk between poses. The trips are validated
+    first (pickup cell a removable tile, dropoff cell empty and not an
+    obstacle, final shape = target).
     """
     rules = rules or BilleRules()
     trips = [(tuple(p), tuple(q)) for p, q in trips]
@@ -707,54 +913,76 @@ def convert(instance: Instance, schedule: Schedule,
 
 
 # ---------------------------------------------------------------- bounds
-def trip_lower_bound(d: int) -> int:
+def trip_lower_bound(d: int, side: bool = False) -> int:
     """Fewest primitives of one trip over ``d = |p − q|₁`` [P]:
-    ``0`` if ``d = 0``, else ``2 + max(1, d − 3) = max(3, d − 1)``.
+    ``0`` if ``d = 0``; else ``max(3, d − 1)``, except ``2`` at ``d = 2``
+    when ``side`` (a handling cell may lie beside the front foot: reach
+    ``sides`` or assists on).
 
     *Proof.* Each locomotion primitive moves the midpoint ``m = (b+f)/2``
     by exactly 1 in L1 (check the table: forward/backward move it by
     ``h``; a front swing by ``(R(h) − h)/2``; forward+swing by
-    ``(h + R(h))/2``; a turn by ``−h``). At the pickup ``m = p − 1.5h₁``,
-    at the dropoff ``m = q − 1.5h₂``, and ``|1.5(h₁ − h₂)|₁ ≤ 3``, so ≥
-    ``d − 3`` locomotion primitives lie between them; ≥ 1 as the gripper
-    cell must change. This is at least §8's front-foot bound
-    ``2 + ⌈(d−2)/2⌉``.
+    ``(h + R(h))/2``; a turn by ``−h``). Every cell a pickup or dropoff may
+    handle (``f+h`` or ``f+R(h)``) lies at L1 distance exactly 1.5 from
+    ``m`` (``|1.5h|`` or ``|R(h) + h/2|``), so ≥ ``d − 3`` locomotion
+    primitives lie between the pickup and the dropoff. With none, both
+    cells are handling cells of one pose: the same cell (front only, or
+    ``d = 0``) or two neighbours of ``f`` (``d = 2``); so ``d ≠ 2`` (or
+    front-only handling) needs ≥ 1. This is at least §8's front-foot
+    bound ``2 + ⌈(d−2)/2⌉``.
     """
-    return 0 if d == 0 else max(3, d - 1)
+    if d == 0:
+        return 0
+    if side and d == 2:
+        return 2
+    return max(3, d - 1)
 
 
-def chain_bound(d: int) -> int:
-    """The metric closure of :func:`trip_lower_bound` [P]: the fewest
-    primitives with which *any* chain of trips can carry one tile ``d``
-    cells: ``min_{k ≥ 1} max(3k, d − k)`` (0 at ``d = 0``).
+def chain_bound(d: int, side: bool = False) -> int:
+    """A lower bound on the primitives with which *any* chain of trips
+    (tile relays) carries one tile ``d`` cells [P]; 0 at ``d = 0``.
 
-    A chain of k trips with lengths ``d_i``, ``Σ d_i ≥ d``, costs
-    ``Σ max(3, d_i − 1) ≥ max(3k, d − k)``, and the value is attained for
-    lengths in Z. The closure is non-decreasing and subadditive, hence a
-    metric on Z², so the matching argument of ALGORITHMS.md §6 carries
-    over. ``trip_lower_bound`` itself is *not* a metric (two trips of 10
-    cost ≥ 18 < 19 for one of 20): relays are cheaper per cell.
+    Front only: ``min_{k ≥ 1} max(3k, d − k)``. A chain of k trips with
+    lengths ``d_i ≥ 1``, ``Σ d_i ≥ d`` (triangle inequality), costs
+    ``Σ max(3, d_i − 1) ≥ max(3k, d − k)``. This closure is
+    non-decreasing and subadditive. ``trip_lower_bound`` itself is *not*
+    a metric (two trips of 10 cost ≥ 18 < 19 for one of 20): relays are
+    cheaper per cell.
+
+    With ``side``: one trip costs ≥ ``trip_lower_bound(d, True)``, and
+    k ≥ 2 trips cost ≥ ``Σ max(2, d_i − 1) ≥ max(2k, d − k)`` (each
+    ``trip_lower_bound(d_i, True) ≥ max(2, d_i − 1)``); the minimum of
+    the two cases. The matching argument (:mod:`lower_bounds.gait`) needs
+    only that every chain from ``s`` to ``t`` costs ≥ this value.
     """
     if d <= 0:
         return 0
-    k0 = max(1, d // 4)
-    return min(max(3 * k, d - k) for k in (k0, k0 + 1) if k >= 1)
+    if not side:
+        k0 = max(1, d // 4)
+        return min(max(3 * k, d - k) for k in (k0, k0 + 1) if k >= 1)
+    k0 = max(2, d // 3)
+    multi = min(max(2 * k, d - k) for k in (k0, k0 + 1))
+    return min(trip_lower_bound(d, True), multi)
 
 
-def carry_bound(m2: Cell, t: Cell) -> int:
+def carry_bound(m2: Cell, t: Cell, side: bool = False) -> int:
     """Fewest primitives to finish a carried tile's chain at ``t`` from a
     pose with doubled midpoint ``m2 = b + f`` (so ``m = m2/2``) [P].
 
     The first dropoff at ``q₁`` needs ≥ ``max(0, |m − q₁| − 1.5)``
-    locomotion primitives plus the dropoff, then the chain ``q₁ → t``
-    costs ≥ ``chain_bound``. With ``D = max(0, |m − t| − 1.5)`` (an
-    integer) the minimum over the split is ``1 + min(D, chain_bound(D))``:
-    ``D − d₂ + chain_bound(d₂)`` is non-increasing in ``d₂ ≥ 1`` because
-    ``chain_bound`` grows by at most 1 per cell.
+    locomotion primitives plus the dropoff (every handling cell lies 1.5
+    from the midpoint), then the chain ``q₁ → t`` costs ≥
+    ``chain_bound``. With ``D = max(0, |m − t| − 1.5)`` (an integer) and
+    ``d₂ = |q₁ − t|`` the total is ≥ ``1 + max(0, D − d₂) +
+    chain_bound(d₂)``, minimised over ``d₂``; ``d₂ > D + 2`` never helps
+    (``chain_bound`` is non-decreasing from ``d = 2`` on).
     """
     dd = abs(m2[0] - 2 * t[0]) + abs(m2[1] - 2 * t[1])  # 2|m − t|, odd
     d = max(0, (dd - 3) // 2)
-    return 1 + min(d, chain_bound(d))
+    if not side:
+        return 1 + min(d, chain_bound(d))
+    return 1 + min(max(0, d - e) + chain_bound(e, True)
+                   for e in range(d + 3))
 
 
 @dataclass
@@ -771,7 +999,7 @@ class BilleSolveResult:
     algorithm: str
     instance: str
     status: Status
-    primitives: list[str] | None = None
+    primitives: list[Prim] | None = None
     start: Pose | None = None
     cost: float | None = None
     lower_bound: float | None = None
@@ -789,19 +1017,22 @@ class BilleSolveResult:
         return self.primitives is not None
 
 
-def trips_of(pose: Pose, primitives: Iterable[str]
+def trips_of(pose: Pose, primitives: Iterable[Prim]
              ) -> list[tuple[Cell, Cell]]:
     """The (pickup, dropoff) cells of a primitive sequence from ``pose``
     (no legality check)."""
     out = []
     src: Cell | None = None
-    for prim in primitives:
-        if prim in LOCOMOTION:
-            pose = locomote(pose, prim)[0]
-        elif prim == PICKUP:
-            src = pose.target
-        elif prim == DROPOFF and src is not None:
-            out.append((src, pose.target))
+    for tok in primitives:
+        name, q, err = _parse_token(tok, pose)
+        if err:
+            continue
+        if q is None:
+            pose = locomote(pose, name)[0]
+        elif HANDLING[name]:
+            src = q
+        elif src is not None:
+            out.append((src, q))
             src = None
     return out
 
@@ -813,12 +1044,11 @@ def infeasibility_certificate(instance: Instance,
     or ``None`` when these necessary conditions hold:
 
     - *first pickup*: some removable start tile ``p`` can be picked up
-      under ``rules`` from a pose facing it that is reachable from the
-      start pose by locomotion on S (nothing changes before the first
-      pickup);
+      under ``rules`` (reach, assists) from a pose reachable from the start
+      pose by locomotion on S (nothing changes before the first pickup);
     - *last dropoff*: the last handling primitive is a dropoff producing T,
-      so some ``q ∈ T`` with ``T ∖ {q}`` connected has a facing pose on
-      ``T ∖ {q}`` that passes the dropoff rules (there, ``q+h ∉ T``).
+      so some ``q ∈ T`` with ``T ∖ {q}`` connected has a pose on
+      ``T ∖ {q}`` that may drop at ``q`` under ``rules``.
 
     Only meaningful when ``S ≠ T``.
     """
@@ -833,10 +1063,14 @@ def infeasibility_certificate(instance: Instance,
     dist, _par = pose_distances(start, {pose0: 0.0}, rules)
     first = False
     for pose in dist:
-        p = pose.target
-        if p in start and handling_check(start, pose, rules,
-                                         pickup=True)[0] is None:
-            first = True
+        for p in pose.around():
+            if p in start and any(
+                    handling_check(start, pose, rules, pickup=True, q=p,
+                                   assisted=a)[0] is None
+                    for a in (False, True)):
+                first = True
+                break
+        if first:
             break
     if not first:
         return ("no first pickup: no start tile can be lifted from a pose "
@@ -846,9 +1080,8 @@ def infeasibility_certificate(instance: Instance,
         rest = target - {q}
         if not is_connected(rest):
             continue
-        for pose in poses_facing(rest, q):
-            if handling_check(rest, pose, rules, pickup=False,
-                              obstacles=instance.obstacles)[0] is None:
-                return None
-    return ("no last dropoff: no target cell q can be filled last (needs "
-            "tiles at q-h, q-2h of T minus q and the rules to pass)")
+        if handling_options(rest, rest, q, rules, pickup=False,
+                            obstacles=instance.obstacles)[0]:
+            return None
+    return ("no last dropoff: no target cell q can be filled last (no pose "
+            "on T minus q may drop at q under the rules)")

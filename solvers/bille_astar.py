@@ -4,13 +4,16 @@ States are ``(tiles, back, front, carrying)``; edges are the ten Bill-E
 primitives of :mod:`instances.bille` under the given rules and weights. The
 goal is ``tiles = T`` and not carrying (the end pose is free).
 
-Heuristic [P]: a minimum matching from the misplaced tiles (and the carried
-tile, if any) to the empty target cells under the gait chain metric
-:func:`instances.bille.chain_bound` (the carried tile uses
-:func:`instances.bille.carry_bound` from the current pose). It counts
-primitives; under weights it is scaled by the smallest primitive weight, so
-it stays admissible. Nodes are reopened when a cheaper path appears, so the
-first goal popped is optimal for any admissible heuristic.
+Handling edges follow the rules: unassisted pickups/dropoffs at the cells
+``reach`` allows (and ``front_clear``/``max_neighbours`` pass), assisted
+ones (weight ``assist_cost``) at any cell next to the front foot but the
+back foot when ``assist`` is on; each handling edge names its cell.
+
+Heuristic [P]: :class:`lower_bounds.gait.GaitBound`, a minimum matching
+from the misplaced tiles (and the carried tile, if any) to the empty target
+cells under a weighted chain bound (primitives and assists both). Nodes are
+reopened when a cheaper path appears, so the first goal popped is optimal
+for any admissible heuristic.
 
 The search is over Z² (no region) unless ``margin`` is given; then tiles
 may only occupy ``bbox(S ∪ T)`` grown by ``margin`` and "optimal" and
@@ -27,21 +30,18 @@ import itertools
 import time
 from typing import Any
 
-import numpy as np
-from scipy.optimize import linear_sum_assignment
-
 from instances.bille import (
+    ASSISTED_DROPOFF,
+    ASSISTED_PICKUP,
     DROPOFF,
     LOCOMOTION,
     PICKUP,
-    PRIMITIVES,
     BilleRules,
     BilleSolveResult,
     Pose,
-    carry_bound,
-    chain_bound,
     default_pose,
     handling_check,
+    handling_token,
     infeasibility_certificate,
     locomote,
     trips_of,
@@ -51,45 +51,9 @@ from instances.bille import (
 from instances.geometry import Cell, bounding_box
 from instances.instance import Instance, InstanceError
 from instances.result import Status
+from lower_bounds.gait import GaitBound
 
 State = tuple[frozenset[Cell], Pose, bool]
-
-
-class GaitBound:
-    """The matching bound of the module docstring, as a callable
-    ``(tiles, pose, carrying) -> float``, cached on (tiles, midpoint if
-    carrying). ``scale`` is the smallest primitive weight."""
-
-    def __init__(self, target: frozenset[Cell], scale: float):
-        self.target = target
-        self.scale = scale
-        self.cache: dict[tuple, float] = {}
-
-    def __call__(self, tiles: frozenset[Cell], pose: Pose,
-                 carrying: bool) -> float:
-        if self.scale == 0:
-            return 0.0
-        m2 = ((pose.back[0] + pose.front[0], pose.back[1] + pose.front[1])
-              if carrying else None)
-        key = (tiles, m2)
-        v = self.cache.get(key)
-        if v is None:
-            v = self.scale * self.unit(tiles, m2)
-            self.cache[key] = v
-        return v
-
-    def unit(self, tiles: frozenset[Cell], m2: Cell | None) -> int:
-        out = [c for c in tiles if c not in self.target]
-        into = [c for c in self.target if c not in tiles]
-        if not into:
-            return 0
-        rows = [[chain_bound(abs(s[0] - t[0]) + abs(s[1] - t[1]))
-                 for t in into] for s in out]
-        if m2 is not None:
-            rows.append([carry_bound(m2, t) for t in into])
-        cost = np.array(rows, dtype=float)
-        r, c = linear_sum_assignment(cost)
-        return int(cost[r, c].sum())
 
 
 def bille_astar(instance: Instance, *, cost: Any = None,
@@ -157,10 +121,8 @@ def bille_astar(instance: Instance, *, cost: Any = None,
     else:
         def inside(c: Cell) -> bool:
             return True
-    wmin = min(rules.weight(p) for p in PRIMITIVES)
-    heur = GaitBound(target, wmin)
+    heur = GaitBound(target, rules)
     wl = [rules.weight(p) for p in LOCOMOTION]
-    wp, wd = rules.weight(PICKUP), rules.weight(DROPOFF)
 
     start: State = (frozenset(instance.start), pose0, False)
     h0 = heur(*start)
@@ -201,20 +163,19 @@ def bille_astar(instance: Instance, *, cost: Any = None,
                                   else "time limit")
             res.meta["expanded"] = expanded
             return _done(res, t0)
-        succ: list[tuple[str, State, float]] = []
+        succ: list[tuple[object, State, float]] = []
         for k, prim in enumerate(LOCOMOTION):
             new, c = locomote(pose, prim)
             if c in tiles:
                 succ.append((prim, (tiles, new, carrying), wl[k]))
-        q = pose.target
-        if not carrying:
-            if q in tiles and handling_check(tiles, pose, rules,
-                                             pickup=True)[0] is None:
-                succ.append((PICKUP, (tiles - {q}, pose, True), wp))
-        elif inside(q) and handling_check(
-                tiles, pose, rules, pickup=False,
-                obstacles=obstacles)[0] is None:
-            succ.append((DROPOFF, (tiles | {q}, pose, False), wd))
+        for q in pose.around():
+            if carrying and not inside(q):
+                continue
+            tok = _handling(tiles, pose, q, rules, not carrying, obstacles)
+            if tok is not None:
+                nxt = ((tiles | {q}, pose, False) if carrying
+                       else (tiles - {q}, pose, True))
+                succ.append((tok[0], nxt, tok[1]))
         for prim, nxt, w in succ:
             ng = gs + w
             if ng < g.get(nxt, float("inf")):
@@ -230,6 +191,24 @@ def bille_astar(instance: Instance, *, cost: Any = None,
     return _done(res, t0)
 
 
+def _handling(tiles: frozenset[Cell], pose: Pose, q: Cell,
+              rules: BilleRules, pickup: bool, obstacles: frozenset[Cell]):
+    """The cheapest legal handling primitive at ``q`` from ``pose``
+    (token, weight), or ``None``."""
+    name, aname = (PICKUP, ASSISTED_PICKUP) if pickup else (DROPOFF,
+                                                            ASSISTED_DROPOFF)
+    best = None
+    if handling_check(tiles, pose, rules, pickup=pickup,
+                      obstacles=obstacles, q=q)[0] is None:
+        best = (handling_token(name, q, pose), rules.weight(name))
+    if rules.assist and (best is None or rules.assist_cost < best[1]) and (
+            handling_check(tiles, pose, rules, pickup=pickup,
+                           obstacles=obstacles, q=q,
+                           assisted=True)[0] is None):
+        best = ((aname, q), rules.assist_cost)
+    return best
+
+
 def _unwind(parent: dict, state: State) -> list[str]:
     prims = []
     while parent[state] is not None:
@@ -242,15 +221,3 @@ def _unwind(parent: dict, state: State) -> list[str]:
 def _done(res: BilleSolveResult, t0: float) -> BilleSolveResult:
     res.runtime_s = time.perf_counter() - t0
     return res
-
-
-def gait_lower_bound(instance: Instance,
-                     rules: BilleRules | None = None) -> float:
-    """The root heuristic of :func:`bille_astar`: a proven lower bound on
-    the gait makespan under ``rules.weights`` [P] (module docstring)."""
-    rules = rules or BilleRules()
-    if instance.start == instance.target:
-        return 0.0
-    wmin = min(rules.weight(p) for p in PRIMITIVES)
-    bound = GaitBound(frozenset(instance.target), wmin)
-    return bound(frozenset(instance.start), Pose((0, 0), (1, 0)), False)

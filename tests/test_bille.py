@@ -34,11 +34,14 @@ from instances.bille import (
 )
 from instances.config import is_connected
 from instances.geometry import manhattan
+from lower_bounds.gait import gait_lower_bound
 from solvers.bfs import bfs_search
-from solvers.bille_astar import bille_astar, gait_lower_bound
+from solvers.bille_astar import bille_astar
 from tests.shapes import random_instance
 
 B, F = (0, 0), (1, 0)  # the standard test pose, heading +x
+#: The strict reading: front-only handling, no assists.
+STRICT = BilleRules(reach="front", assist=False)
 
 # Hand table (independent of the code): where each primitive puts the
 # feet from back (0,0), front (1,0), and the cell that needs a tile.
@@ -170,13 +173,24 @@ def test_l_corner_leaf_cannot_be_picked():
     i = Instance(frozenset(s), frozenset(t), (0, 0))
     b = Builder(s, (0, 0))
     b.transfer((2, 1), (-1, 0))
-    r = convert(i, b.schedule())
+    r = convert(i, b.schedule(), STRICT)
     assert not r.ok and r.trip == 0 and r.rule == "no_pose"
     assert r.trip_cells == ((2, 1), (-1, 0)) and "[2, 1]" in r.reason
     # the straight end (0,0) can be picked front-on: heading −x
     assert poses_facing(s - {(0, 0)}, (0, 0)) == [Pose((2, 0), (1, 0))]
     # and the exact solver proves the instance gait-infeasible
-    assert bille_astar(i).status == Status.INFEASIBLE
+    assert bille_astar(i, rules=STRICT).status == Status.INFEASIBLE
+    # reach = sides (the default) lifts it from beside the front foot
+    r = convert(i, b.schedule())
+    assert r.ok and r.primitives == ["forward", ("pickup", (2, 1)),
+                                     "turn_cw", "dropoff"]
+    assert r.counters["assists"] == 0
+    # front-only with assists: the same trip, one assisted pickup
+    fa = BilleRules(reach="front")
+    r = convert(i, b.schedule(), fa)
+    assert r.ok and r.counters["assists"] == 1
+    assert ("assisted_pickup", (2, 1)) in r.primitives
+    assert r.gait_makespan == 3 + fa.assist_cost
 
 
 def _notch():
@@ -191,16 +205,28 @@ def _notch():
 def test_notch_between_collinear_tiles():
     i, sched = _notch()
     assert default_pose(i) == Pose((3, 1), (4, 1))
-    r = convert(i, sched)
+    r = convert(i, sched, STRICT)
     assert not r.ok and r.trip == 0 and r.rule == "front_clear"
     assert "dropoff" in r.reason and "[1, 0]" in r.reason
-    loose = BilleRules(front_clear=False)
+    loose = BilleRules(front_clear=False, reach="front", assist=False)
     r = convert(i, sched, loose)
     assert r.ok and r.hard_locations == 1
     v = verify_gait(i, r.start.back, r.start.front, r.primitives, loose)
     assert v.ok and v.gait_makespan == r.gait_makespan
-    r = convert(i, sched, BilleRules(front_clear=False, max_neighbours=True))
+    r = convert(i, sched, BilleRules(front_clear=False, max_neighbours=True,
+                                     reach="front", assist=False))
     assert not r.ok and r.rule == "max_neighbours"
+    # from the side of the front foot the notch fills (hard: 2 neighbours)
+    r = convert(i, sched)
+    assert r.ok and ("dropoff", (1, 0)) in r.primitives
+    assert r.hard_locations == 1 and r.counters["assists"] == 0
+    # max_neighbours forbids that; only an assisted dropoff is left
+    mx = BilleRules(max_neighbours=True)
+    r = convert(i, sched, mx)
+    assert r.ok and r.counters["assists"] == 1 and r.hard_locations == 0
+    assert r.primitives[-1] == ("assisted_dropoff", (1, 0))
+    r = convert(i, sched, BilleRules(max_neighbours=True, assist=False))
+    assert not r.ok and r.rule in ("front_clear", "max_neighbours")
 
 
 # ------------------------------------------------------------ verifier
@@ -310,6 +336,27 @@ def _handle_ok(tiles, b, f, q, h, front_clear, max_nb, pickup):
     return not pickup or is_connected(tiles - {q})
 
 
+def _around(f, h):
+    """Front, right, left of the front foot (independent of the code)."""
+    return [_add(f, h), _add(f, (h[1], -h[0])), _add(f, (-h[1], h[0]))]
+
+
+def _handle_weight(tiles, b, f, q, h, rules, pickup, cut=True):
+    """Cheapest legal weight of handling q (None if illegal); q's
+    occupancy is the caller's check (and connectivity unless ``cut``).
+    Independent of instances.bille."""
+    ws = []
+    if pickup and cut and not is_connected(tiles - {q}):
+        return None
+    if (q == _add(f, h) or rules.reach == "sides") and _handle_ok(
+            tiles, b, f, q, h, rules.front_clear, rules.max_neighbours,
+            False):
+        ws.append(rules.weight("pickup" if pickup else "dropoff"))
+    if rules.assist:
+        ws.append(rules.assist_cost)
+    return min(ws) if ws else None
+
+
 def plain_search(instance, rules=None, max_states=200_000):
     """Uniform-cost search over (tiles, b, f, carrying); no heuristic."""
     rules = rules or BilleRules()
@@ -338,16 +385,14 @@ def plain_search(instance, rules=None, max_states=200_000):
             landing = nf if nb in (b, f) else nb
             if landing in tiles:
                 nxt.append((rules.weight(name), (tiles, nb, nf, carrying)))
-        q = _add(f, h)
-        fc, mx = rules.front_clear, rules.max_neighbours
-        if not carrying and q in tiles and _handle_ok(
-                tiles, b, f, q, h, fc, mx, True):
-            nxt.append((rules.weight("pickup"),
-                        (tiles - {q}, b, f, True)))
-        if carrying and q not in tiles and _handle_ok(
-                tiles, b, f, q, h, fc, mx, False):
-            nxt.append((rules.weight("dropoff"),
-                        (tiles | {q}, b, f, False)))
+        for q in _around(f, h):
+            w = _handle_weight(tiles, b, f, q, h, rules, not carrying)
+            if w is None:
+                continue
+            if not carrying and q in tiles:
+                nxt.append((w, (tiles - {q}, b, f, True)))
+            if carrying and q not in tiles:
+                nxt.append((w, (tiles | {q}, b, f, False)))
         for w, t in nxt:
             if g + w < best.get(t, float("inf")):
                 best[t] = g + w
@@ -389,22 +434,33 @@ def _tiny_cases():
     return cases
 
 
-def test_astar_equals_plain_search():
+#: Rule sets the exact searches are checked under: the default (reach
+#: sides, assists), front reach with assists, sides without assists, the
+#: strict reading.
+RULE_SETS = [BilleRules(), BilleRules(reach="front"),
+             BilleRules(assist=False), STRICT]
+
+
+@pytest.mark.parametrize("rules", RULE_SETS,
+                         ids=["default", "front", "no-assist", "strict"])
+def test_astar_equals_plain_search(rules):
     feasible = 0
     for i in _tiny_cases():
-        want = plain_search(i, max_states=20_000)
+        want = plain_search(i, rules, max_states=20_000)
         if want == "limit":
             continue
-        got = bille_astar(i, max_states=30_000)
+        got = bille_astar(i, rules=rules, max_states=30_000)
         if want is None:
             assert got.status == Status.INFEASIBLE, i.name
         else:
             feasible += 1
             assert got.status == Status.OPTIMAL and got.cost == want
-            assert gait_lower_bound(i) <= want
+            assert gait_lower_bound(i, rules) <= want
             v = verify_gait(i, got.start.back, got.start.front,
-                            got.primitives)
+                            got.primitives, rules)
             assert v.ok and v.gait_makespan == want
+            if not rules.assist:
+                assert v.counters["assists"] == 0
     assert feasible >= len(FEASIBLE)
 
 
@@ -412,7 +468,10 @@ def test_astar_weighted_and_rules_equal_plain_search():
     w = BilleRules(weights={"turn_cw": 3, "turn_ccw": 0.5, "pickup": 2,
                             "backward": 2})
     for rules in (w, BilleRules(front_clear=False),
-                  BilleRules(front_clear=False, max_neighbours=True)):
+                  BilleRules(front_clear=False, max_neighbours=True),
+                  BilleRules(assist_cost=0.5, weights={"pickup": 2}),
+                  BilleRules(assist_cost=2, reach="front",
+                             max_neighbours=True)):
         for i in FEASIBLE[:4]:
             want = plain_search(i, rules, max_states=30_000)
             assert want != "limit"
@@ -467,14 +526,13 @@ def fixed_order_search(instance, trips, rules=None):
             landing = nf if nb in (b, f) else nb
             if landing in tiles:
                 nxt.append((rules.weight(name), (k, carrying, nb, nf)))
-        q = _add(f, h)
-        fc, mx = rules.front_clear, rules.max_neighbours
-        if not carrying and q == trips[k][0] and _handle_ok(
-                tiles, b, f, q, h, fc, mx, False):
-            nxt.append((rules.weight("pickup"), (k, True, b, f)))
-        if carrying and q == trips[k][1] and _handle_ok(
-                tiles, b, f, q, h, fc, mx, False):
-            nxt.append((rules.weight("dropoff"), (k + 1, False, b, f)))
+        for q in _around(f, h):
+            if q != trips[k][1 if carrying else 0]:
+                continue
+            w = _handle_weight(tiles, b, f, q, h, rules, not carrying,
+                               cut=False)
+            if w is not None:
+                nxt.append((w, (k + carrying, not carrying, b, f)))
         for w, t in nxt:
             if g + w < best.get(t, float("inf")):
                 best[t] = g + w
@@ -520,11 +578,14 @@ def test_convert_is_exact_and_verifies():
     converted = 0
     for i, sched in _abstract_schedules():
         trips = sched.trips()
-        for rules in (BilleRules(), BilleRules(front_clear=False)):
+        for rules in (*RULE_SETS, BilleRules(front_clear=False,
+                                             assist=False),
+                      BilleRules(assist_cost=1.5)):
             r = convert(i, sched, rules)
             want = fixed_order_search(i, trips, rules)
             if want is None:
                 assert not r.ok and r.trip is not None and r.reason
+                assert not rules.assist  # assists: a pose for every trip
                 continue
             converted += 1
             assert r.ok, r.reason
@@ -534,10 +595,17 @@ def test_convert_is_exact_and_verifies():
             assert v.ok and v.gait_makespan == r.gait_makespan
             assert v.counters["pairs"] == len(trips)
             # what is provable (see trip_lower_bound): per trip ≥ pickup +
-            # dropoff + max(1, d − 3) locomotion primitives
-            assert v.gait_makespan >= sum(trip_lower_bound(manhattan(p, q))
-                                          for p, q in trips)
+            # dropoff + max(1, d − 3) locomotion primitives (d = 2: 0
+            # with side handling)
+            assert v.gait_makespan >= sum(
+                trip_lower_bound(manhattan(p, q), rules.side_handling)
+                for p, q in trips)
             assert v.gait_makespan >= gait_lower_bound(i, rules)
+            assert v.counters["assists"] == sum(
+                not isinstance(t, str) and t[0].startswith("assisted")
+                for t in r.primitives)
+            if not rules.assist:
+                assert v.counters["assists"] == 0
     assert converted >= 12
 
 
@@ -775,3 +843,124 @@ def test_pose_costs_equal_pose_distances():
                                                          "turn_cw": 3})):
             d, _par = pose_distances(i.start, {p0: 0.0}, rules)
             assert pose_costs(i.start, {p0: 0.0}, rules) == d
+
+
+# ------------------------------------------------------------ assist, reach
+def test_named_cells_reach_and_assists_in_the_verifier():
+    # pose (0,0) -> (1,0): front cell (2,0), side cells (1,1), (1,-1)
+    i = inst(L_SHAPE, L_SHAPE - {(2, 0)} | {(1, 1)})
+    side = [("pickup", (2, 0)), ("dropoff", (1, 1))]
+    v = run(i, side)  # default reach = sides
+    assert v.ok and v.assists == 0 and v.gait_makespan == 2
+    assert run(inst(L_SHAPE), ["pickup", ("dropoff", (2, 0))]).ok  # = bare
+    v = run(i, side, BilleRules(reach="front"))
+    assert not v.ok and v.index == 1 and "out of reach" in v.reason
+    helped = [("assisted_pickup", (2, 0)), ("assisted_dropoff", (1, -1))]
+    i = inst(L_SHAPE, L_SHAPE - {(2, 0)} | {(1, -1)})
+    v = run(i, helped)
+    assert v.ok and v.assists == 2 and v.counters["assists"] == 2
+    assert v.gait_makespan == 20 and v.counters["primitives"] == 2
+    assert v.assisted == [(0, "assisted_pickup", (2, 0)),
+                          (1, "assisted_dropoff", (1, -1))]
+    assert run(i, helped, BilleRules(assist_cost=3)).gait_makespan == 6
+    v = run(i, helped, BilleRules(assist=False))
+    assert not v.ok and v.index == 0 and "--no-assist" in v.reason
+    for prims, index, phrase in [
+            ([("assisted_pickup", (0, 0))], 0, "out of reach"),  # back foot
+            ([("assisted_pickup", (3, 0))], 0, "out of reach"),
+            (["assisted_pickup"], 0, "must name its cell"),
+            ([("forward", (2, 0))], 0, "only pickups and dropoffs"),
+            ([("pickup", (2.5, 0))], 0, "integer"),
+            (["pickup", ("assisted_pickup", (1, 1))], 1, "while carrying"),
+            ([("assisted_pickup", (1, 1))], 0, "empty cell"),
+            ([("assisted_dropoff", (1, 1))], 0, "while not carrying")]:
+        v = run(i, prims)
+        assert not v.ok and v.index == index and phrase in v.reason, (
+            prims, v.reason)
+
+
+def test_assisted_ignores_front_clear_and_max_neighbours_only():
+    strip = {(x, y) for x in range(4) for y in range(2)}
+    i = inst(strip)  # (2,0) has a tile in front at (3,0): front_clear
+    bare = run(i, ["pickup", "dropoff"])
+    assert not bare.ok and "front_clear" in bare.reason
+    helped = [("assisted_pickup", (2, 0)), ("assisted_dropoff", (2, 0))]
+    strict = BilleRules(max_neighbours=True)
+    for rules in (BilleRules(), strict, BilleRules(reach="front")):
+        v = run(i, helped, rules)
+        assert v.ok and v.assists == 2 and v.hard_locations == 0
+    # connectivity still holds for assisted pickups
+    line = inst({(0, 0), (1, 0), (2, 0), (3, 0)})
+    v = run(line, [("assisted_pickup", (2, 0))])
+    assert not v.ok and v.index == 0 and "cut tile" in v.reason
+
+
+def test_json_named_primitives_roundtrip():
+    prims = ["forward", ("pickup", (2, 1)), ("assisted_dropoff", (0, -1)),
+             "pickup", "dropoff"]
+    d = to_dict(Pose((0, 0), (1, 0)), prims)
+    assert d["primitives"][1] == ["pickup", [2, 1]]
+    assert d["primitives"][2] == ["assisted_dropoff", [0, -1]]
+    import json
+    assert from_dict(json.loads(json.dumps(d))) == (Pose((0, 0), (1, 0)),
+                                                    prims)
+    for bad in (["assisted_pickup"], [["forward", [1, 0]]],
+                [["pickup", [1]]], [["pickup", [1, 0], 3]], [7]):
+        with pytest.raises(InstanceError):
+            from_dict({"back": [0, 0], "front": [1, 0], "primitives": bad})
+
+
+def test_conversion_with_assists_never_lacks_a_pose():
+    """Front reach and no helper tiles: most trips have no front pose, yet
+    with assists every abstract schedule converts (and without, the
+    failures say which trip and rule)."""
+    fa = BilleRules(reach="front")
+    n_assisted = failed_strict = 0
+    for i, sched in _abstract_schedules():
+        r = convert(i, sched, fa)
+        assert r.ok, r.reason
+        v = verify_gait(i, r.start.back, r.start.front, r.primitives, fa)
+        assert v.ok and v.assists == r.counters["assists"]
+        n_assisted += v.assists
+        # assists only where they pay: never more than one per handling
+        assert v.assists <= 2 * len(sched.trips())
+        s = convert(i, sched, STRICT)
+        if not s.ok:
+            failed_strict += 1
+            assert s.trip is not None and s.rule and s.reason
+        else:
+            assert s.gait_makespan >= r.gait_makespan
+    assert n_assisted > 0 and failed_strict > 0
+
+
+def test_gait_bound_below_exact_optimum_on_random_small():
+    """Hundreds of random tiny instances: the gait bound never exceeds the
+    exact gait A* optimum, with and without assists."""
+    rng = random.Random(21)
+    checked = 0
+    weighted = BilleRules(assist_cost=2, weights={"forward": 0.5})
+    for k in range(150):
+        i = random_instance(rng.choice((3, 4, 4, 5)), rng,
+                            "overlap" if k % 3 else "any")
+        for rules in (BilleRules(), STRICT, weighted)[:2 + (k % 5 == 0)]:
+            g = bille_astar(i, rules=rules, max_states=3000)
+            if g.status == Status.OPTIMAL:
+                checked += 1
+                assert gait_lower_bound(i, rules) <= g.cost + 1e-9
+    assert checked >= 120
+
+
+def test_gait_bound_reduces_to_chain_bound():
+    from lower_bounds.gait import GaitBound
+    gb = GaitBound(frozenset(), STRICT)
+    side = GaitBound(frozenset(), BilleRules())
+    for d in range(40):
+        assert gb.chain(d) == chain_bound(d)
+        assert side.chain(d) == chain_bound(d, True)
+        assert chain_bound(d, True) <= chain_bound(d)
+        for m2 in ((1, 0), (3, 2), (-5, 4)):
+            t = (d, 1)
+            assert gb.carry(m2, t) == carry_bound(m2, t)
+            assert side.carry(m2, t) == carry_bound(m2, t, True)
+    # d = 2 next to the front foot: pickup and dropoff, no step
+    assert trip_lower_bound(2, True) == 2 and trip_lower_bound(2) == 3

@@ -260,3 +260,58 @@ def test_solve_stdout_is_clean_json(tmp_path, capfd, alg):
         assert (code, d["status"]) in ((0, "feasible"), (3, "failed"))
     else:
         assert code == 0 and d["status"] in ("optimal", "feasible")
+
+
+ELL = {"name": "ell", "start": [[0, 0], [1, 0], [2, 0], [2, 1]],
+       "target": [[-1, 0], [0, 0], [1, 0], [2, 0]], "robot": [0, 0]}
+
+
+def test_bille_assist_and_reach_flags(tmp_path, capsys):
+    """The L-corner leaf: front reach lifts it only with an assist; the
+    flags reach solve, verify and show, and --no-assist forbids it."""
+    inst = _write(tmp_path, "ell.json", json.dumps(ELL))
+    out = tmp_path / "s.json"
+    code, _o, _e = _run(["solve", inst, "-a", "astar", "--robot", "bille",
+                         "--reach", "front", "--assist-cost", "4", "-o",
+                         str(out)], capsys)
+    assert code == 0
+    d = json.loads(out.read_text())
+    helped = [p for p in d["bille"]["primitives"] if isinstance(p, list)
+              and p[0].startswith("assisted")]
+    assert helped and all(len(p) == 2 and len(p[1]) == 2 for p in helped)
+    assert d["meta"]["gait"]["assists"] == len(helped)
+    assert d["weighted_cost"] == d["meta"]["gait"]["gait_makespan"]
+    code, text, _e = _run(["verify", inst, str(out), "--robot", "bille",
+                           "--reach", "front", "--assist-cost", "4"], capsys)
+    v = json.loads(text)
+    assert code == 0 and v["assists"] == len(helped)
+    assert v["gait_makespan"] == d["weighted_cost"]
+    code, text, err = _run(["verify", inst, str(out), "--robot", "bille",
+                            "--no-assist"], capsys)
+    assert code == 1 and "--no-assist" in err
+    assert json.loads(text)["index"] == d["bille"]["primitives"].index(
+        helped[0])
+    code, text, _e = _run(["show", inst, str(out), "--robot", "bille",
+                           "--reach", "front"], capsys)
+    assert code == 0 and f"{len(helped)} assisted" in text
+    assert "assisted_pickup at [2, 1]" in text and "A" in text
+    # default reach = sides: no assist needed, and none with --no-assist
+    for extra in ([], ["--no-assist"]):
+        code, _o, _e = _run(["solve", inst, "-a", "astar", "--robot",
+                             "bille", "-o", str(out), *extra], capsys)
+        d = json.loads(out.read_text())
+        assert code == 0 and d["meta"]["gait"]["assists"] == 0
+        assert not any(isinstance(p, list) and p[0].startswith("assisted")
+                       for p in d["bille"]["primitives"])
+    # strict reading: infeasible (exit 4)
+    code, _o, _e = _run(["solve", inst, "-a", "astar", "--robot", "bille",
+                         "--reach", "front", "--no-assist", "-o", str(out)],
+                        capsys)
+    assert code == 4
+    for bad in (["--assist-cost", "-1"], ["--assist-cost", "x"],
+                ["--reach", "left"]):
+        with pytest.raises(SystemExit) as e:
+            main(["solve", inst, "-a", "astar", "--robot", "bille", *bad])
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "error" in err
