@@ -188,10 +188,20 @@ def _rot(h: Cell, cw: bool) -> Cell:
     return (h[1], -h[0]) if cw else (-h[1], h[0])
 
 
+def _handling(p: Any) -> bool:
+    names = ("pickup", "dropoff", "assisted_pickup", "assisted_dropoff")
+    if isinstance(p, str):
+        return p in names[:2]
+    return (isinstance(p, list) and len(p) == 2 and p[0] in names
+            and isinstance(p[1], list) and len(p[1]) == 2)
+
+
 def check_gait(start: set[Cell], target: set[Cell], back: Cell,
                front: Cell, obstacles: set[Cell], prims: Any,
-               front_clear: bool = True) -> tuple[bool, int | None, str]:
-    """MODEL.md §2 replay of Bill-E primitives (max_neighbours off)."""
+               front_clear: bool = True, reach: str = "sides",
+               assist: bool = True) -> tuple[bool, int | None, str]:
+    """MODEL.md §2 replay of Bill-E primitives (max_neighbours off):
+    named and assisted pickups/dropoffs, reach ``sides`` or ``front``."""
     tiles = set(start)
     b, f = back, front
     load = False
@@ -221,12 +231,21 @@ def check_gait(start: set[Cell], target: set[Cell], back: Cell,
             if need not in tiles:
                 return False, i, f"{p} needs a tile"
             b, f = nb, nf
-        elif p in ("pickup", "dropoff"):
-            q = (f[0] + h[0], f[1] + h[1])
+        elif _handling(p):
+            name = p if isinstance(p, str) else p[0]
+            front_q = (f[0] + h[0], f[1] + h[1])
+            q = front_q if isinstance(p, str) else tuple(p[1])
+            helped = name.startswith("assisted_")
+            near = [front_q, (f[0] + h[1], f[1] - h[0]),
+                    (f[0] - h[1], f[1] + h[0])]
+            if q not in (near if helped or reach == "sides" else near[:1]):
+                return False, i, "out of reach"
+            if helped and not assist:
+                return False, i, "assist off"
             ahead = (q[0] + h[0], q[1] + h[1])
-            if front_clear and ahead in tiles:
+            if front_clear and not helped and ahead in tiles:
                 return False, i, "front_clear"
-            if p == "pickup":
+            if name.endswith("pickup"):
                 if load or q not in tiles:
                     return False, i, "bad pickup"
                 tiles.discard(q)

@@ -30,7 +30,10 @@ the source's BFS distance inside C from the front, farthest first — the
 material is drained from its tail ends, so what is left stays peelable —
 then by ``d(t, g)``. At most ``per_source`` destinations per source and
 ``k`` gait-feasible candidates are priced by the two-layer search of
-ALGORITHMS.md §8 from the current pose (walk + pickup + carry + dropoff);
+ALGORITHMS.md §8 from the current pose (walk + pickup + carry + dropoff,
+with every handling pose the rules allow, side reach and assisted
+operations at ``assist_cost`` included:
+:func:`instances.bille.handling_options`);
 the best by (leaves < 2 pickable tiles, class, dead leaves created
 (:func:`_dead_leaves`), access penalty added, gait cost) is applied. So the
 planner only ever applies operations the robot can do. At the end the trip
@@ -42,11 +45,15 @@ Restarts: attempt 0 is the deterministic default, attempt 1 the GLC order
 ``k``, source order, ribbon/access switches); the first success is
 returned, all within ``time_limit``.
 
-It is incomplete under the hardware rules (GLC's completeness proof does
-not survive them: many targets need helper tiles outside T that the phases
-never place, and thin leftovers — a leaf whose neighbour has no tile
-straight behind it — cannot be lifted at all) and reports ``failed`` with
-``meta["reason"]`` and ``meta["stuck"]`` (:func:`blockers`) when stuck.
+Without assists it is incomplete under the hardware rules (GLC's
+completeness proof does not survive them: many targets need helper tiles
+outside T that the phases never place, and thin leftovers — a leaf whose
+neighbour has no tile straight behind it — cannot be lifted front-on) and
+reports ``failed`` with ``meta["reason"]`` and ``meta["stuck"]``
+(:func:`blockers`) when stuck. With assists every removable tile and every
+empty cell next to the structure has a handling pose, so the phases never
+lack a candidate; the access penalty is then 0 and assisted operations are
+charged through their weight.
 ``mode="search"`` runs :func:`best_first` to the target directly.
 """
 
@@ -65,15 +72,14 @@ from heuristics.builder import bfs_from
 from instances.bille import (
     DROPOFF,
     LOCOMOTION,
-    PICKUP,
     BilleRules,
     BilleSolveResult,
     Pose,
     convert_trips,
     default_pose,
     handling_check,
+    handling_options,
     infeasibility_certificate,
-    poses_facing,
     zero_counters,
 )
 from instances.config import components, removable_tiles
@@ -102,13 +108,11 @@ class _Step:
             return self.layer1[t]
         rest = set(self.tiles)
         rest.discard(t)
-        wp = self.rules.weight(PICKUP)
         src = {}
-        for pose in poses_facing(rest, t):
-            if pose in self.d0 and handling_check(
-                    self.tiles, pose, self.rules, pickup=True,
-                    check_connected=False)[0] is None:
-                src[pose] = self.d0[pose] + wp
+        for pose, _tok, w in handling_options(rest, self.tiles, t,
+                                              self.rules, pickup=True)[0]:
+            if pose in self.d0:
+                src[pose] = self.d0[pose] + w
         out = None
         if src:
             d1 = pose_costs(rest, src, self.rules)
@@ -126,15 +130,14 @@ class _Step:
         if lay is None:
             return None
         rest, d1, _par = lay
-        wd = self.rules.weight(DROPOFF)
         best = None
-        for pose in poses_facing(rest, g):
+        for pose, _tok, w in handling_options(rest, rest, g, self.rules,
+                                              pickup=False,
+                                              obstacles=self.obstacles)[0]:
             if pose_ok is not None and not pose_ok(rest, pose):
                 continue
-            if pose in d1 and handling_check(
-                    rest, pose, self.rules, pickup=False,
-                    obstacles=self.obstacles)[0] is None:
-                c = d1[pose] + wd
+            if pose in d1:
+                c = d1[pose] + w
                 if best is None or c < best[0]:
                     best = (c, pose)
         return best
@@ -217,7 +220,11 @@ def bille_plan(instance: Instance, *, cost=None,
         res.status = Status.INFEASIBLE
         res.meta["reason"] = f"gait_infeasible: {cert}"
         return _done(res, t0)
-    ctx = _Context(instance, rules, t0, time_limit, weight)
+    # keep back time for the final exact conversion (≈ 8 ms per tile)
+    search_limit = (None if time_limit is None else
+                    time_limit - min(0.3 * time_limit, 0.008 * instance.n
+                                     + 0.05))
+    ctx = _Context(instance, rules, t0, search_limit, weight)
     if mode == "search":
         budget = 50 * instance.n + 200 if max_expansions is None else (
             max_expansions)
@@ -338,16 +345,18 @@ class _Context:
         v = self._pen.get(tiles)
         if v is not None:
             return v
-        fc = self.rules.front_clear
         v = 0
+        if self.rules.assist:  # every cell has an (assisted) pose
+            self._pen[tiles] = v
+            return v
+        rules = self.rules
         for q in self.target - tiles:
-            if not any(not fc or p.target_ahead() not in tiles
-                       for p in poses_facing(tiles, q)):
+            if not handling_options(tiles, tiles, q, rules,
+                                    pickup=False)[0]:
                 v += 1
         for c in tiles - self.target:
             rest = tiles - {c}
-            if not any(not fc or p.target_ahead() not in tiles
-                       for p in poses_facing(rest, c)):
+            if not handling_options(rest, tiles, c, rules, pickup=True)[0]:
                 v += 1
         self._pen[tiles] = v
         return v
@@ -621,7 +630,7 @@ def _pick(ctx: _Context, step: _Step, cands: list, opts: _Opts, pen0: int,
     rng = opts.rng
     per_src: dict[Cell, int] = {}
     for i, (cls, t, g) in enumerate(cands):
-        if i >= opts.max_eval or found >= opts.k:
+        if i >= opts.max_eval or found >= opts.k or ctx.late():
             break
         if per_src.get(t, 0) >= opts.per_source:
             continue
@@ -636,7 +645,7 @@ def _pick(ctx: _Context, step: _Step, cands: list, opts: _Opts, pen0: int,
                 if opts.access else 0)
         dead = (_dead_leaves(after, ctx.target, (t, g))
                 - _dead_leaves(step.tiles, ctx.target, (t, g))
-                if opts.leaves else 0)
+                if opts.leaves and not step.rules.side_handling else 0)
         c = priced[0]
         if rng is not None:
             c *= 1 + opts.jitter * rng.random()
@@ -673,13 +682,12 @@ def blockers(tiles: Collection[Cell], target: Collection[Cell],
 
 def _why(tiles: set[Cell], stand: set[Cell], q: Cell, rules: BilleRules,
          pickup: bool) -> str:
-    rs = [handling_check(tiles if pickup else stand, p, rules,
-                         pickup=pickup, check_connected=False)[0]
-          for p in poses_facing(stand, q)]
+    opts, rs = handling_options(stand, tiles if pickup else stand, q, rules,
+                                pickup=pickup)
+    if opts:
+        return "ok"
     if not rs:
         return "no_pose"
-    if None in rs:
-        return "ok"
     return "front_clear" if "front_clear" in rs else rs[0]
 
 
@@ -692,10 +700,7 @@ def mobility(tiles: Collection[Cell], rules: BilleRules,
     tiles = set(tiles)
     count = 0
     for t in removable_tiles(tiles):
-        rest = tiles - {t}
-        if any(handling_check(tiles, p, rules, pickup=True,
-                              check_connected=False)[0] is None
-               for p in poses_facing(rest, t)):
+        if handling_options(tiles - {t}, tiles, t, rules, pickup=True)[0]:
             count += 1
             if enough is not None and count >= enough:
                 break
@@ -754,31 +759,37 @@ def transfers(tiles: frozenset[Cell], pose: Pose, rules: BilleRules,
     ``(t, q, cost, end pose)`` with the cheapest cost per ``(t, q)``.
     One layer-0 Dijkstra, then one layer-1 Dijkstra per pickable tile."""
     d0 = pose_costs(tiles, {pose: 0.0}, rules)
-    wp, wd = rules.weight(PICKUP), rules.weight(DROPOFF)
+    wd = rules.weight(DROPOFF)
     out = []
     for tt in sorted(removable_tiles(tiles), key=_yx):
         rest = set(tiles)
         rest.discard(tt)
         src = {}
-        for p in poses_facing(rest, tt):
-            if p in d0 and handling_check(tiles, p, rules, pickup=True,
-                                          check_connected=False)[0] is None:
-                src[p] = d0[p] + wp
+        for p, _tok, w in handling_options(rest, tiles, tt, rules,
+                                           pickup=True)[0]:
+            if p in d0:
+                src[p] = d0[p] + w
         if not src:
             continue
         d1 = pose_costs(rest, src, rules)
         best: dict[Cell, tuple[float, Pose]] = {}
         for (b, f), dist in d1.items():
-            qq = (2 * f[0] - b[0], 2 * f[1] - b[1])
-            if (qq == tt or qq in rest or qq in obstacles
-                    or (inside is not None and not inside(qq))):
-                continue
-            c = dist + wd
-            if qq in best and best[qq][0] <= c:
-                continue
             p = Pose(b, f)
-            if handling_check(rest, p, rules, pickup=False)[0] is None:
-                best[qq] = (c, p)
+            for qq in p.around():
+                if (qq == tt or qq in rest or qq in obstacles
+                        or (inside is not None and not inside(qq))):
+                    continue
+                if qq in best and best[qq][0] <= dist + min(
+                        wd, rules.assist_cost):
+                    continue
+                c = None
+                if handling_check(rest, p, rules, pickup=False,
+                                  q=qq)[0] is None:
+                    c = dist + wd
+                if rules.assist and (c is None or rules.assist_cost < wd):
+                    c = dist + rules.assist_cost
+                if c is not None and (qq not in best or c < best[qq][0]):
+                    best[qq] = (c, p)
         for qq, (c, p) in best.items():
             out.append((tt, qq, c, p))
     return out

@@ -616,20 +616,16 @@ def poses_facing(tiles: Collection[Cell], q: Cell) -> list[Pose]:
     return out
 
 
-def _successors(pose: Pose, tiles: Collection[Cell]):
-    for prim in LOCOMOTION:
-        new, c = locomote(pose, prim)
-        if c in tiles:
-            yield prim, new
-
-
 def pose_distances(tiles: Collection[Cell], sources: Mapping[Pose, float],
                    rules: BilleRules, goals: Collection[Pose] | None = None
                    ) -> tuple[dict[Pose, float], dict[Pose, tuple]]:
     """Dijkstra over poses on ``tiles`` with locomotion edges.
 
     Returns ``(dist, parent)`` where ``parent[pose] = (prev, prim)`` or
-    ``None`` at a source. Stops once every pose of ``goals`` is settled.
+    ``None`` at a source (keys are ``(back, front)`` tuples, equal to
+    :class:`Pose`). Stops once every pose of ``goals`` is settled. The
+    primitive table of :func:`locomote` is inlined (the converter's hot
+    loop; tested against it).
     """
     dist: dict[Pose, float] = {}
     parent: dict[Pose, tuple | None] = {}
@@ -638,12 +634,15 @@ def pose_distances(tiles: Collection[Cell], sources: Mapping[Pose, float],
     tie = 0
     for p, d in sources.items():
         best[p] = d
-        heapq.heappush(heap, (d, tie, p, None))
+        heap.append((d, tie, p, None))
         tie += 1
+    heapq.heapify(heap)
     todo = set(goals) if goals is not None else None
     w = [rules.weight(p) for p in LOCOMOTION]
+    names = LOCOMOTION
+    pop, push = heapq.heappop, heapq.heappush
     while heap:
-        d, _t, pose, par = heapq.heappop(heap)
+        d, _t, pose, par = pop(heap)
         if pose in dist:
             continue
         dist[pose] = d
@@ -652,15 +651,26 @@ def pose_distances(tiles: Collection[Cell], sources: Mapping[Pose, float],
             todo.discard(pose)
             if not todo:
                 break
-        for k, prim in enumerate(LOCOMOTION):
-            new, c = locomote(pose, prim)
-            if c not in tiles or new in dist:
+        (bx, by), (fx, fy) = b, f = pose
+        hx, hy = fx - bx, fy - by
+        back = (bx - hx, by - hy)
+        for k, new in enumerate((
+                (f, (fx + hx, fy + hy)),                # forward
+                (back, b),                              # backward
+                (b, (bx + hy, by - hx)),                # front_cw
+                (b, (bx - hy, by + hx)),                # front_ccw
+                (f, (fx + hy, fy - hx)),                # forward_cw
+                (f, (fx - hy, fy + hx)),                # forward_ccw
+                (b, back),                              # turn_cw
+                (b, back))):                            # turn_ccw
+            land = back if k == 1 else new[1]
+            if land not in tiles or new in dist:
                 continue
             nd = d + w[k]
             if nd < best.get(new, math.inf):
                 best[new] = nd
                 tie += 1
-                heapq.heappush(heap, (nd, tie, new, (pose, prim)))
+                push(heap, (nd, tie, new, (pose, names[k])))
     return dist, parent
 
 
@@ -674,7 +684,7 @@ def unwind(parent: Mapping[Pose, tuple | None], pose: Pose
         prims.append(prim)
         pose = prev
     prims.reverse()
-    return pose, prims
+    return Pose(*pose), prims
 
 
 @dataclass
@@ -1062,7 +1072,8 @@ def infeasibility_certificate(instance: Instance,
     start = set(instance.start)
     dist, _par = pose_distances(start, {pose0: 0.0}, rules)
     first = False
-    for pose in dist:
+    for key in dist:
+        pose = Pose(*key)
         for p in pose.around():
             if p in start and any(
                     handling_check(start, pose, rules, pickup=True, q=p,

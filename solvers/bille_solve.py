@@ -5,9 +5,9 @@
 - ``astar`` — the exact gait A* (:func:`solvers.bille_astar.bille_astar`);
 - ``glc`` with ``gait_aware=True`` (the default for ``glc``) — the better
   (by gait cost) of two candidates within one time budget
-  (``time_limit``, default :data:`DEFAULT_BUDGET` s): the abstract GLC
-  schedule converted exactly, and the gait-aware GLC planner
-  (:func:`heuristics.bille_plan.bille_plan`) in the time left;
+  (``time_limit``, default :data:`DEFAULT_BUDGET` s): the gait-aware GLC
+  planner (:func:`heuristics.bille_plan.bille_plan`), then the abstract
+  GLC schedule converted exactly in the time kept back for it;
 - any other registered algorithm (and ``glc`` with ``gait_aware=False``) —
   the abstract schedule, then the converter (:func:`instances.bille.convert`)
   to the cheapest Bill-E primitives (primitives + ``assist_cost`` ×
@@ -159,44 +159,54 @@ def _converted(instance: Instance, algorithm: str, cost, time_limit, seed,
 
 def _glc_gait(instance: Instance, cost, time_limit, seed, rules, params,
               t0: float) -> Result:
-    """The cheaper of converted GLC and the gait planner, both within
-    ``time_limit`` (default :data:`DEFAULT_BUDGET`)."""
+    """The cheaper of the gait planner and converted GLC, both within
+    ``time_limit`` (default :data:`DEFAULT_BUDGET`): the planner first,
+    keeping back ``min(budget / 2, 1 + n / 50)`` s for GLC + conversion
+    (the fallback, complete with assists)."""
     from heuristics.bille_plan import bille_plan
 
     budget = DEFAULT_BUDGET if time_limit is None else time_limit
-    conv = _converted(instance, "glc", cost, 0.6 * budget, seed, rules, {})
-    left = budget - (time.perf_counter() - t0) - 0.5
-    tried = {"glc+convert": conv.cost if conv.schedule is not None else
-             conv.meta.get("reason", str(conv.status))}
-    best = conv if conv.schedule is not None else None
-    if left > 0.2:
-        g = bille_plan(instance, rules=rules, time_limit=left, seed=seed,
-                       **params)
+    reserve = min(0.5 * budget, 1.0 + 0.02 * instance.n)
+    tried: dict[str, Any] = {}
+    best = None
+    plan_limit = budget - reserve - (time.perf_counter() - t0)
+    if plan_limit > 0.2:
+        g = bille_plan(instance, rules=rules, time_limit=plan_limit,
+                       seed=seed, **params)
         plan = _from_gait(instance, "glc", g, rules, cost, params)
         tried["bille_plan"] = (plan.cost if plan.schedule is not None else
                                plan.meta.get("reason", str(plan.status)))
         if plan.status == Status.INFEASIBLE:
             plan.meta["candidates"] = tried
             return plan
-        if plan.schedule is not None and (best is None
-                                          or plan.cost < best.cost):
+        if plan.schedule is not None:
             best = plan
     else:
         tried["bille_plan"] = "skipped: no time left"
+    left = budget - (time.perf_counter() - t0) - 0.2
+    conv = None
+    if left > 0.1:
+        conv = _converted(instance, "glc", cost, left, seed, rules, {})
+        tried["glc+convert"] = (conv.cost if conv.schedule is not None else
+                                conv.meta.get("reason", str(conv.status)))
+        if conv.schedule is not None and (best is None
+                                          or conv.cost < best.cost):
+            best = conv
+    else:
+        tried["glc+convert"] = "skipped: no time left"
     if best is None:
         res = Result("glc", instance.name, Status.FAILED,
-                     params=dict(params), meta={
-                         "reason": ("time_limit" if left <= 0.2 else
-                                    conv.meta.get("reason", "gait_stuck")),
-                         "candidates": tried})
+                     params=dict(params), meta={"candidates": tried})
+        res.meta["reason"] = (conv.meta.get("reason", "gait_stuck")
+                              if conv is not None else "time_limit")
         for k in ("trip", "trip_cells", "rule", "detail"):
-            if k in conv.meta:
+            if conv is not None and k in conv.meta:
                 res.meta[k] = conv.meta[k]
         return res
     best.algorithm = "glc"
     best.meta["candidates"] = tried
-    best.meta["planner"] = ("bille_plan" if best is not conv
-                            else "glc+convert")
+    best.meta["planner"] = ("glc+convert" if best is conv
+                            else "bille_plan")
     best.lower_bound = gait_lower_bound(instance, rules)
     best.status = Status.FEASIBLE
     return best

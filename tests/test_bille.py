@@ -697,10 +697,15 @@ def test_planner_reports_failure_cleanly():
     # L-corner case: passes the certificate, but the planner is stuck
     s = {(0, 0), (1, 0), (2, 0), (2, 1)}
     i = _pair(s, {(-1, 0), (0, 0), (1, 0), (2, 0)})
-    assert infeasibility_certificate(i) is None
-    r = bille_plan(i, time_limit=5)
+    assert infeasibility_certificate(i, STRICT) is None
+    r = bille_plan(i, rules=STRICT, time_limit=5)
     assert r.status == Status.FAILED and r.primitives is None
     assert "gait_stuck" in r.meta["reason"]
+    # side reach lifts the leaf; front reach with assists needs one
+    r = bille_plan(i, time_limit=5)
+    assert r.status == Status.FEASIBLE and r.counters["assists"] == 0
+    r = bille_plan(i, rules=BilleRules(reach="front"), time_limit=5)
+    assert r.status == Status.FEASIBLE and r.counters["assists"] >= 1
 
 
 def test_certificate_is_sound():
@@ -808,7 +813,7 @@ def test_planner_time_limit_and_stuck_report():
     # a stuck failure says what blocks: the L-corner leaf has no pose
     s = {(0, 0), (1, 0), (2, 0), (2, 1)}
     i = _pair(s, {(-1, 0), (0, 0), (1, 0), (2, 0)})
-    r = bille_plan(i, time_limit=5)
+    r = bille_plan(i, rules=STRICT, time_limit=5)
     assert r.status == Status.FAILED
     assert r.meta["attempts"] >= 2
     mis = r.meta["stuck"]["misplaced"]
@@ -820,15 +825,17 @@ def test_blockers_and_dead_leaves():
     line = {(x, 0) for x in range(4)}
     ell = line | {(3, 1)}
     target = frozenset(line | {(4, 0)})
-    b = blockers(ell, target, BilleRules())
+    b = blockers(ell, target, STRICT)
     assert b["misplaced"] == {"no_pose": 1}  # (3, 1): L-corner leaf
     assert b["empty_target"] == {"ok": 1}  # (4, 0): run behind it
+    b = blockers(ell, target, BilleRules(assist=False))  # from the side
+    assert b["misplaced"] == {"ok": 1}
     assert _dead_leaves(ell, target, ((3, 1),)) == 1
     straight = line | {(3, 1), (3, 2)}
     assert _dead_leaves(straight, frozenset(line), ((3, 2),)) == 0
     # front_clear: the tile right of (4, 0) blocks the approach along x
     t2 = frozenset(line | {(4, 0), (5, 0)})
-    b = blockers(line | {(5, 0), (5, 1), (4, 1)}, t2, BilleRules())
+    b = blockers(line | {(5, 0), (5, 1), (4, 1)}, t2, STRICT)
     assert b["empty_target"].get("front_clear", 0) == 1
 
 
@@ -841,8 +848,16 @@ def test_pose_costs_equal_pose_distances():
         p0 = default_pose(i)
         for rules in (BilleRules(), BilleRules(weights={"forward": 0.5,
                                                          "turn_cw": 3})):
-            d, _par = pose_distances(i.start, {p0: 0.0}, rules)
+            d, par = pose_distances(i.start, {p0: 0.0}, rules)
             assert pose_costs(i.start, {p0: 0.0}, rules) == d
+            for pose, edge in par.items():  # every edge is a locomote step
+                if edge is None:
+                    assert pose == p0
+                    continue
+                prev, prim = edge
+                new, land = locomote(Pose(*prev), prim)
+                assert new == pose and land in i.start
+                assert d[pose] == pytest.approx(d[prev] + rules.weight(prim))
 
 
 # ------------------------------------------------------------ assist, reach
