@@ -979,3 +979,36 @@ def test_gait_bound_reduces_to_chain_bound():
             assert side.carry(m2, t) == carry_bound(m2, t, True)
     # d = 2 next to the front foot: pickup and dropoff, no step
     assert trip_lower_bound(2, True) == 2 and trip_lower_bound(2) == 3
+
+
+@pytest.mark.parametrize("alg", ["ch2c", "glc", "mwpm"])
+def test_solve_bille_replays_under_its_rules(alg):
+    """Every gait schedule of ``solve_bille`` (converted, or the glc
+    planner/fallback) replays under the rules it was made with; the
+    reported assists equal the verifier's; without assists none appears;
+    with assists every abstract schedule converts."""
+    from solvers.bille_solve import solve_bille
+    from solvers.registry import solve
+    rng = random.Random(8)
+    cases = [random_instance(rng.choice((8, 11, 14)), rng) for _ in range(4)]
+    done = 0
+    for i in cases:
+        abstract_ok = solve(i, alg, time_limit=5).schedule is not None
+        for rules in RULE_SETS[:3]:
+            res = solve_bille(i, alg, rules=rules, time_limit=3)
+            if res.schedule is None:
+                assert res.meta["reason"]
+                assert not (rules.assist and abstract_ok and alg != "glc")
+                continue
+            blk = from_dict(res.meta["bille"])
+            v = verify_gait(i, blk[0].back, blk[0].front, blk[1], rules)
+            assert v.ok, v.reason
+            assert res.meta["gait"]["assists"] == v.assists
+            assert res.cost == v.gait_makespan
+            assert res.lower_bound <= res.cost
+            done += 1
+            if not rules.assist:
+                assert v.assists == 0 and not any(
+                    not isinstance(t, str) and t[0].startswith("assisted")
+                    for t in blk[1])
+    assert done >= 4
