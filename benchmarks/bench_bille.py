@@ -6,6 +6,7 @@ Usage::
     python benchmarks/bench_bille.py [--first 20] [--sets boxy snakey]
         [--settings default front no-assist] [--planner-time 3]
         [--no-planner] [--tiny] [--out rows.jsonl]
+    python benchmarks/bench_bille.py --cli-timing
 
 For the first ``--first`` instances of each bundled set
 (``instances/data/*.jsonl``) and each rule setting (``default``: reach
@@ -185,6 +186,37 @@ def tiny_exact(count: int = 10) -> None:
                   f"{gait_lower_bound(inst, rules):5g}")
 
 
+def cli_timing(paths, limit: float = 10.0) -> None:
+    """Wall time of ``solve -a glc --robot bille --time-limit LIMIT`` (a
+    fresh process each, start-up and loading included) on two instances
+    with 32 ≤ n ≤ 100 per set, with and without assists."""
+    import subprocess
+    import tempfile
+
+    print(f"\n== solve -a glc --robot bille --time-limit {limit:g}: wall "
+          "time per command")
+    out = Path(tempfile.mkdtemp()) / "s.json"
+    for path in paths:
+        insts = read_instances(str(path))
+        ks = [j for j, i in enumerate(insts[:50]) if 32 <= i.n <= 100]
+        picks = [next(j for j in ks if insts[j].n < 60),
+                 max(ks, key=lambda j: insts[j].n)]
+        for j in picks:
+            for extra in ([], ["--no-assist"]):
+                t = time.perf_counter()
+                rc = subprocess.call(
+                    [sys.executable, "-m", "experiments.cli", "solve",
+                     str(path), "--index", str(j), "-a", "glc", "--robot",
+                     "bille", "--time-limit", str(limit), "-o", str(out),
+                     *extra], cwd=ROOT, stderr=subprocess.DEVNULL)
+                wall = time.perf_counter() - t
+                d = json.loads(out.read_text())
+                print(f"{path.stem:12} #{j:<3} n={insts[j].n:<3} "
+                      f"{' '.join(extra) or 'default':11} rc={rc} "
+                      f"wall {wall:5.2f} s  {d['status']:8} "
+                      f"{d['meta'].get('planner', '')}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--first", type=int, default=20)
@@ -196,11 +228,16 @@ def main() -> None:
     ap.add_argument("--tiny", action="store_true",
                     help="also the exact A* table on tiny instances")
     ap.add_argument("--out", help="append one JSON row per result here")
+    ap.add_argument("--cli-timing", action="store_true",
+                    help="only time the glc --robot bille command")
     args = ap.parse_args()
     settings = {k: SETTINGS[k] for k in args.settings}
     paths = sorted((ROOT / "instances" / "data").glob("*.jsonl"))
     if args.sets:
         paths = [p for p in paths if p.stem in args.sets]
+    if args.cli_timing:
+        cli_timing(paths)
+        return
     t0 = time.perf_counter()
     all_rows = []
     for path in paths:
