@@ -262,10 +262,11 @@ def main() -> None:
     if len(paths) > 1:
         print(f"\n== all sets ({len(paths)} x first {args.first})")
         table(all_rows)
+    planner = ("planner off" if args.no_planner
+               else f"planner {args.planner_time:g} s limit")
     print(f"\n(means over solved instances; solved = a verified gait "
-          f"schedule; s/inst = abstract run + conversion, planner "
-          f"{args.planner_time:g} s limit; total "
-          f"{time.perf_counter() - t0:.0f} s)")
+          f"schedule; s/inst = abstract run + conversion, {planner}; "
+          f"total {time.perf_counter() - t0:.0f} s)")
     if args.tiny:
         tiny_exact()
 
