@@ -76,6 +76,31 @@ MAX_CELLS = 400
 TIME_LIMIT = 5.0
 
 
+class _Rows:
+    """Sparse rows ``Σ coef·x (op) rhs``, gathered as triplets."""
+
+    def __init__(self) -> None:
+        self.r: list[int] = []
+        self.c: list[int] = []
+        self.v: list[float] = []
+        self.b: list[float] = []
+
+    def add(self, terms: list[tuple[int, float]], rhs: float) -> None:
+        row = len(self.b)
+        for col, val in terms:
+            self.r.append(row)
+            self.c.append(col)
+            self.v.append(val)
+        self.b.append(rhs)
+
+    def matrix(self, nv: int):
+        return coo_matrix((self.v, (self.r, self.c)),
+                          shape=(len(self.b), nv)).tocsr()
+
+    def rhs(self) -> np.ndarray:
+        return np.array(self.b)
+
+
 def flow_lp_bound(instance: Instance, state: State | None = None,
                   cost: CostModel | None = None, margin: int = 2,
                   time_limit: float = TIME_LIMIT) -> float | None:
@@ -117,24 +142,8 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
     def v(base: int, i: int, k: int) -> int:
         return base + 4 * i + k
 
-    eq_r, eq_c, eq_v, eq_b = [], [], [], []
-    ub_r, ub_c, ub_v, ub_b = [], [], [], []
-
-    def eq(terms: list[tuple[int, float]], rhs: float) -> None:
-        r0 = len(eq_b)
-        for c, val in terms:
-            eq_r.append(r0)
-            eq_c.append(c)
-            eq_v.append(val)
-        eq_b.append(rhs)
-
-    def ub(terms: list[tuple[int, float]], rhs: float) -> None:
-        r0 = len(ub_b)
-        for c, val in terms:
-            ub_r.append(r0)
-            ub_c.append(c)
-            ub_v.append(val)
-        ub_b.append(rhs)
+    eqs, ubs = _Rows(), _Rows()
+    eq, ub = eqs.add, ubs.add
 
     ri = idx(*r)
     end_of = {i: END + j for j, i in enumerate(tcells)}
@@ -191,11 +200,9 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
     bounds = np.zeros((nv, 2))
     bounds[:, 1] = np.inf
     bounds[fixed, 1] = 0.0
-    a_eq = coo_matrix((eq_v, (eq_r, eq_c)), shape=(len(eq_b), nv)).tocsr()
-    a_ub = coo_matrix((ub_v, (ub_r, ub_c)), shape=(len(ub_b), nv)).tocsr()
-    res = linprog(obj, A_ub=a_ub, b_ub=np.array(ub_b), A_eq=a_eq,
-                  b_eq=np.array(eq_b), bounds=bounds, method="highs",
-                  options={"time_limit": float(time_limit)})
+    res = linprog(obj, A_ub=ubs.matrix(nv), b_ub=ubs.rhs(),
+                  A_eq=eqs.matrix(nv), b_eq=eqs.rhs(), bounds=bounds,
+                  method="highs", options={"time_limit": float(time_limit)})
     if res.status != 0:
         return None
     val = float(res.fun) - 1e-6   # solver tolerance
