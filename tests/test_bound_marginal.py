@@ -42,10 +42,11 @@ WEIGHTED = {
 EPS = 1e-9
 
 
-def best_other(instance: Instance) -> float:
-    """The maximum of the other registered bounds."""
+def best_other(instance: Instance, skip: tuple[str, ...] = ()) -> float:
+    """The maximum of the other registered bounds (less ``skip``)."""
     return max(f(instance, None, None) or 0.0
-               for name, f in BOUNDS.items() if name != "marginal")
+               for name, f in BOUNDS.items()
+               if name != "marginal" and name not in skip)
 
 
 def sample(count: int, seed: int, nmin: int, nmax: int) -> list[Instance]:
@@ -214,9 +215,10 @@ def test_same_marginals_give_zero():
 
 def test_tight_somewhere_and_stronger_than_best_on_separated():
     """Equal to OPT on some instances (an upward error would show), and
-    strictly above every other registered bound on most separated and
-    two-bisector instances n = 5..6."""
-    tight = better = total = 0
+    strictly above every other registered bound but ``flow_lp`` on most
+    separated and two-bisector instances n = 5..6 (and above ``flow_lp``
+    too on some: neither dominates)."""
+    tight = better = above_all = total = 0
     for inst in sample(36, 30, 5, 6):
         if inst.name.startswith("rand-overlap"):
             continue
@@ -225,10 +227,12 @@ def test_tight_somewhere_and_stronger_than_best_on_separated():
         v = marginal_bound(inst)
         assert v <= res.cost + EPS
         tight += abs(v - res.cost) < EPS
-        better += v > best_other(inst) + EPS
+        better += v > best_other(inst, ("flow_lp",)) + EPS
+        above_all += v > best_other(inst) + EPS
         total += 1
     assert tight >= 2
     assert better >= (2 * total) // 3, (better, total)
+    assert above_all >= 3, (above_all, total)
 
 
 def test_shapes_from_the_moment_docstring():
