@@ -65,7 +65,9 @@ def certified_bound(instance: Instance, cost: CostModel | None = None,
             and instance.feasible_trivially):
         from solvers.registry import solve
 
-        res = solve(instance, "astar", cost=cost, time_limit=rest)
+        # The closed-form bounds are in hand: A* need not recompute them.
+        res = solve(instance, "astar", cost=cost, time_limit=rest,
+                    root_bounds=False)
         if res.lower_bound is not None:
             bounds["astar"] = float(res.lower_bound)
         search = {"status": res.status.value, "runtime_s": res.runtime_s,
