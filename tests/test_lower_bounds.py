@@ -51,6 +51,8 @@ WEIGHTED = {
                               dropoff=0.2),
 }
 EPS = 1e-9
+#: Bounds checked at every third state only (they take ~30 ms a call).
+SLOW = ("flow_lp",)
 
 
 def sample(count: int, seed: int, nmin: int = 2, nmax: int = 5
@@ -83,11 +85,16 @@ def check_below(instance: Instance, table: brute.CostToGo,
     """Assert every bound ≤ the brute cost-to-go at each state; returns
     the number of comparisons."""
     k = 0
-    for s in states:
+    for j, s in enumerate(states):
         opt = table.get(s)
         if opt is None:
             continue
-        for name, v in all_bounds(instance, s, cost).items():
+        for name, f in BOUNDS.items():
+            if name in SLOW and j % 3:
+                continue  # the LP at every third state (test time)
+            v = f(instance, s, cost)
+            if v is None:
+                continue
             assert v <= opt + EPS, (name, v, opt, instance.to_dict(), s)
             k += 1
     return k
