@@ -497,9 +497,7 @@ def _search(n_tiles: int, rlo0: int, rc0: np.ndarray, clo0: int,
             cc0: np.ndarray, x0: int, y0: int, k0: int, bits0: int,
             trlo: int, trc: np.ndarray, tclo: int, tcc: np.ndarray,
             me: float, ml: float, pk: float, dp: float, budget: int
-            ):
-    """``(value, exact, expanded, g)``: ``g`` maps every abstract key
-    reached to the cost of an abstract path to it from the start."""
+            ) -> tuple[float, bool, int]:
     trn = trc.shape[0]
     tcn = tcc.shape[0]
     tsx = 0
@@ -552,7 +550,7 @@ def _search(n_tiles: int, rlo0: int, rc0: np.ndarray, clo0: int,
         cn = _decode(cmask, m, cc)
         if (k == 0 and rlo == trlo and clo == tclo and rn == trn
                 and cn == tcn and rmask == tgt_r and cmask == tgt_c):
-            return d, True, expanded, g
+            return d, True, expanded
         if fkey & full == 0:
             hf = _kfull(rlo, rc, rn, clo, cc, cn, x, y, k, trlo, trc, tclo,
                         tcc, tsx, tsy, me, ml, pk, dp, cache)
@@ -561,10 +559,10 @@ def _search(n_tiles: int, rlo0: int, rc0: np.ndarray, clo0: int,
                 continue
         expanded += 1
         if expanded > budget:
-            return f, False, expanded, g
+            return f, False, expanded
         if (rlo < 2 or clo < 2 or rlo + rn > WINDOW - 2
                 or clo + cn > WINDOW - 2):
-            return f, False, expanded, g
+            return f, False, expanded
         wm = ml if k == 1 else me
         for s in range(4):
             bit = sbits[s]
@@ -599,7 +597,7 @@ def _search(n_tiles: int, rlo0: int, rc0: np.ndarray, clo0: int,
                                 trlo, trc, tclo, tcc, tsx, tsy, me, ml, pk,
                                 dp, cache)
                     heapq.heappush(heap, (nd + hh, -nd, nk | full))
-    return np.inf, True, expanded, g
+    return np.inf, True, expanded
 
 
 def marginal_optimum(tiles: frozenset[Cell], robot: Cell, carrying: bool,
@@ -627,7 +625,7 @@ def marginal_optimum(tiles: frozenset[Cell], robot: Cell, carrying: bool,
     trlo, trc = _hist(c[1] - oy for c in target)
     tclo, tcc = _hist(c[0] - ox for c in target)
     x, y = robot
-    v, exact, e, _g = _search(
+    v, exact, e = _search(
         n, rlo, np.asarray(rc, dtype=np.int64), clo,
         np.asarray(cc, dtype=np.int64), x - ox, y - oy, int(carrying),
         _local_bits(tiles, x, y), trlo, np.asarray(trc, dtype=np.int64),

@@ -18,14 +18,14 @@ nothing of the solvers. ``source`` names the bound that gave the value.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from instances.cost import CostModel
 from instances.instance import Instance
 
-#: Above this many tiles the search bound is not tried by default: within
-#: a minute exact A* does not lift the root bound there (README: at n = 20
-#: and 30 its open minimum stays at the root bound for the whole limit).
+#: Above this many tiles the search bound is not tried by default (with
+#: 10 s at n = 12–30 exact A* did not lift the root bound on any of eight
+#: random instances: its warm start takes the first part of the limit).
 SEARCH_MAX_TILES = 16
 
 
@@ -38,12 +38,7 @@ class CertifiedBound:
     source: str
     bounds: dict[str, float]
     runtime_s: float
-    search: dict | None = field(default=None)
-
-    def to_dict(self) -> dict:
-        return {"lower_bound": self.value, "source": self.source,
-                "bounds": dict(self.bounds), "runtime_s": self.runtime_s,
-                "search": self.search}
+    search: dict | None = None
 
 
 def certified_bound(instance: Instance, cost: CostModel | None = None,
@@ -65,9 +60,9 @@ def certified_bound(instance: Instance, cost: CostModel | None = None,
             and instance.feasible_trivially):
         from solvers.registry import solve
 
-        # The closed-form bounds are in hand: A* need not recompute them.
+        # The closed-form bounds are in hand: A* takes their maximum.
         res = solve(instance, "astar", cost=cost, time_limit=rest,
-                    root_bounds=False)
+                    known_bound=max(bounds.values(), default=0.0))
         if res.lower_bound is not None:
             bounds["astar"] = float(res.lower_bound)
         search = {"status": res.status.value, "runtime_s": res.runtime_s,
