@@ -813,6 +813,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
           initial: Schedule | None = None, weight: float = 1.0,
           decay: float = 0.5, use_glc: bool = True, region: bool = True,
           clock: str = "wall", root_bounds: bool = True,
+          known_bound: float | None = None,
           warm: float = 0.1, warm_weight: float = 2.0,
           warm_lns: float = 0.5,
           moment: bool = True, engine: str = "auto",
@@ -864,6 +865,11 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     root_bounds : bool
         Also take ``lower_bounds.best_lower_bound`` (when importable) as a
         bound at the root; it can only raise the reported lower bound.
+    known_bound : float, optional
+        A proven lower bound the caller has already computed (e.g. that
+        same ``best_lower_bound``): taken at the root instead of
+        computing the library's bounds again (``root_bounds`` is then
+        ignored).
     moment : bool
         Also use :func:`lower_bounds.moment.moment_bound` in the heuristic
         (admissible; the search re-opens states, so optimality holds).
@@ -906,8 +912,12 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     now = time.process_time if clock == "process" else time.perf_counter
     deadline = None if time_limit is None else (
         (t0 if clock == "wall" else p0) + time_limit)
-    extra, extra_src = (_library_bound(instance, cost) if root_bounds
-                        else (0.0, None))
+    if known_bound is not None:
+        extra, extra_src = float(known_bound), "caller"
+    elif root_bounds:
+        extra, extra_src = _library_bound(instance, cost)
+    else:
+        extra, extra_src = 0.0, None
     seed_cost = math.inf
     if seed_sched is not None:
         seed_cost = verify(instance, seed_sched, cost).cost

@@ -144,7 +144,8 @@ def _exact(instance: Instance, cost: CostModel, best: Schedule,
     from solvers.astar import astar
 
     res = astar(instance, cost=cost, time_limit=time_limit, initial=best,
-                use_glc=False, warm=0.0, clock=clock)
+                use_glc=False, warm=0.0, clock=clock,
+                root_bounds=lb is None, known_bound=lb)
     if res.lower_bound is not None:
         lb = max(lb or 0.0, res.lower_bound)
     if res.schedule is not None:
