@@ -36,23 +36,41 @@ Rows (``arr(c)`` = traversals into c, ``[c = r]`` the start):
    r]``: ``dr(c,a) − pk(c,a) ≤ s(c) − t(q→c)`` and ``pk(c,a) − dr(c,a) ≤
    s(c) − t(c,a)``.
 
+5. walk cuts (``cuts=True``, separated): for a misplaced cell m (in
+   exactly one of the tiles and T) whose neighbours N(m) do not hold the
+   robot, and any cell set X ⊇ N(m) with r ∉ X: the traversals into X
+   sum to ≥ 1. The LP point is cut by a minimum r–N(m) cut of its
+   traversal flow (``scipy.sparse.csgraph.maximum_flow``) when that cut
+   is below 1; rows are added and HiGHS re-solves from its basis, for at
+   most ``max_rounds`` rounds (every round's optimum is a valid bound).
+
 Cost: ``me·(t − l) + ml·l`` over all traversals, ``pk·`` pickups, ``dp·``
 drops (stays cost nothing).
 
 *Proof [P].* Count, in the clamped image of any schedule, each quantity
 above: rows 1–3 are conservation laws of the real schedule (a border
 cell sums those of the cells clamped to it), row 4 is the per-stop lemma
-summed over the stops at c, and the cost counts a subset of the real
-operations with their weights. So every schedule is a feasible point of
+summed over the stops at c, row 5 holds because m's tile must be
+lifted, or a tile dropped into m, by the robot standing on a cell of
+N(m) (m is in the bounding box, so N(m) ⊆ B holds real cells of Z²),
+and the clamped walk from r ∉ X to that cell crosses into X, and the
+cost counts a subset of the real operations with their weights. So every schedule is a feasible point of
 no larger cost, and the LP optimum is ≤ OPT, for every cost model with
 non-negative weights and every state. It ignores that the robot stands
-on tiles and that its walk is one connected walk (a circulation may
-supply stops anywhere).
+on tiles, that its walk is one walk in time (row 5 only forces it to
+reach every place where work is due; a circulation may still supply
+stops anywhere), and that a cell holds one tile at a time (an optimal
+point may drop into an occupied cell whose tile is lifted later).
 
 *Measured* (``benchmarks/bench_root_bounds.py``, 39 random instances
-with proven optima, n = 6 / 8 / 10): bound ÷ OPT 0.971 / 0.931 / 0.921
-against 0.884 / 0.873 / 0.811 for ``moment`` and 0.940 / 0.924 / 0.882
-for ``marginal``, in 0.05–0.35 s. At the paper's sizes it is only 1–3 %
+with proven optima, n = 6 / 8 / 10): bound ÷ OPT 0.971 / 0.947 / 0.938
+with the walk cuts (0.971 / 0.931 / 0.921 without) against 0.881 /
+0.874 / 0.829 for ``moment`` and 0.940 / 0.928 / 0.889 for ``marginal``,
+in 0.1–0.4 s a call (about 4× the LP without cuts). The cuts raise the
+bound at 28 % of 1,620 random mid-schedule states. Solved as a MIP (all
+variables integral, the cuts of the LP rounds, HiGHS 10 s) the same
+rows give only +0.3 / +0.2 / +0.4 points more: what the relaxation
+lacks is the order in time, not integrality. At the paper's sizes it is only 1–3 %
 above ``moment`` where HiGHS finishes (regions of 140–540 cells, 0.2–26
 s) and times out beyond, so regions above :data:`MAX_CELLS` cells are
 declined.
@@ -60,8 +78,12 @@ declined.
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
 import numpy as np
-from scipy.optimize import linprog
 from scipy.sparse import coo_matrix
 
 from instances.cost import CostModel
@@ -103,7 +125,8 @@ class _Rows:
 
 def flow_lp_bound(instance: Instance, state: State | None = None,
                   cost: CostModel | None = None, margin: int = 2,
-                  time_limit: float = TIME_LIMIT) -> float | None:
+                  time_limit: float = TIME_LIMIT, cuts: bool = True,
+                  max_rounds: int = 20) -> float | None:
     """The flow LP bound (module docstring); ``None`` (declined) above
     :data:`MAX_CELLS` region cells, or when HiGHS does not prove the LP
     optimum within ``time_limit`` seconds."""
@@ -121,36 +144,225 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
     if ncell > MAX_CELLS:
         return None
 
-    def idx(x: int, y: int) -> int:
-        return (y - y0) * w + (x - x0) if x0 <= x <= x1 and y0 <= y <= y1 \
-            else -1
+    tcells = tuple(sorted((c[1] - y0) * w + (c[0] - x0) for c in target))
+    st = _structure(w, h, tcells)
+    ri = (r[1] - y0) * w + (r[0] - x0)
+    b_eq = np.zeros(st.n_eq)
+    b_eq[st.robot_row[ri]] = -1.0
+    b_eq[st.hand_row[ri]] = -1.0 if state.carrying else 0.0
+    for c in tiles:
+        b_eq[st.cell_row[(c[1] - y0) * w + (c[0] - x0)]] += 1.0
+    for i in tcells:
+        b_eq[st.cell_row[i]] -= 1.0
+    b_eq[-1] = 1.0
+    b_ub = np.zeros(st.n_ub)
+    b_ub[st.side_rows[ri]] = 1.0
+    nv, (T_, L_, DR, PK, PS, DS, END) = st.nv, st.bases
+    me, ml = cost.move_empty, cost.move_loaded
+    obj = np.zeros(nv)
+    obj[T_:L_] = me
+    obj[L_:DR] = ml - me
+    obj[DR:PK] = cost.dropoff
+    obj[PK:PS] = cost.pickup
+    obj[PS:DS] = cost.pickup
+    obj[DS:END] = cost.dropoff
+    upper = np.full(nv, np.inf)
+    upper[st.fixed] = 0.0
+    deadline = time.perf_counter() + time_limit
+    lp = _Lp(obj, upper, st, b_eq, b_ub)
+    val = lp.solve(deadline)
+    if val is None:
+        return None
+    if cuts:
+        need = _needs(tiles ^ target, (x0, y0), w, h, ri)
+        for _ in range(max_rounds):
+            rows = _violated_cuts(lp.x, st, need, w, h, ri)
+            if not rows:
+                break
+            lp.add_cuts(rows)
+            v = lp.solve(deadline)
+            if v is None:
+                break          # keep the last proven value
+            val = v
+    val -= 1e-6   # solver tolerance
+    weights = (me, ml, cost.pickup, cost.dropoff)
+    if all(float(q).is_integer() for q in weights):
+        val = float(np.ceil(val))  # every schedule costs an integer
+    return max(val, 0.0)
 
-    cells = [(x, y) for y in range(y0, y1 + 1) for x in range(x0, x1 + 1)]
+
+class _Lp:
+    """The LP in HiGHS, kept between cut rounds (warm re-solves)."""
+
+    def __init__(self, obj: np.ndarray, upper: np.ndarray, st: _Structure,
+                 b_eq: np.ndarray, b_ub: np.ndarray) -> None:
+        import highspy
+
+        self.h = h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+        nv = len(obj)
+        h.addVars(nv, np.zeros(nv), upper)
+        h.changeColsCost(nv, np.arange(nv, dtype=np.int32), obj)
+        for a, lo, hi in ((st.a_eq, b_eq, b_eq),
+                          (st.a_ub, np.full(len(b_ub), -np.inf), b_ub)):
+            h.addRows(a.shape[0], lo, hi, a.nnz, a.indptr[:-1]
+                      .astype(np.int32), a.indices.astype(np.int32),
+                      a.data.astype(np.float64))
+        self.x = np.zeros(nv)
+
+    def solve(self, deadline: float) -> float | None:
+        import highspy
+
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            return None
+        self.h.setOptionValue("time_limit", float(left))
+        self.h.run()
+        if self.h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            return None
+        self.x = np.asarray(self.h.getSolution().col_value)
+        return float(self.h.getInfo().objective_function_value)
+
+    def add_cuts(self, rows: list[np.ndarray]) -> None:
+        """``Σ_{j ∈ row} x_j ≥ 1`` for each row (then re-solved from the
+        current basis, without presolve)."""
+        self.h.setOptionValue("presolve", "off")
+        starts = np.cumsum([0, *map(len, rows[:-1])]).astype(np.int32)
+        idx = np.concatenate([np.asarray(r, dtype=np.int32) for r in rows])
+        self.h.addRows(len(rows), np.ones(len(rows)),
+                       np.full(len(rows), np.inf), len(idx), starts, idx,
+                       np.ones(len(idx)))
+
+
+def _needs(misplaced, origin: tuple[int, int], w: int, h: int,
+           ri: int) -> list[np.ndarray]:
+    """For every misplaced cell m (a pickup from it or a drop into it is
+    due) whose neighbours do not hold the robot: its neighbours' indices
+    (the robot must stand on one of them)."""
+    x0, y0 = origin
+    out = []
+    for (x, y) in misplaced:
+        nb = [(y + dy - y0) * w + (x + dx - x0) for dx, dy in _DIRS
+              if 0 <= x + dx - x0 < w and 0 <= y + dy - y0 < h]
+        if ri not in nb:
+            out.append(np.array(nb, dtype=np.int64))
+    return out
+
+
+def _violated_cuts(x: np.ndarray, st: _Structure, need: list[np.ndarray],
+                   w: int, h: int, ri: int) -> list[np.ndarray]:
+    """Walk cuts the LP point violates: for each needed neighbour set N,
+    a minimum r–N cut of the traversal flow below 1 gives the cells X
+    (the sink side, ⊇ N, r ∉ X) and the row Σ_{t into X} ≥ 1."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order, maximum_flow
+
+    ncell = w * h
+    t = x[: 4 * ncell].reshape(ncell, 4)
+    src, dst, cap = [], [], []
+    for k, (dx, dy) in enumerate(_DIRS):
+        i = np.nonzero(t[:, k] > 1e-9)[0]
+        src.append(i)
+        dst.append(i + dy * w + dx)
+        cap.append(t[i, k])
+    scale = 1 << 20
+    sink = ncell
+    # One graph per round: the traversal arcs, and an arc c → sink for
+    # every cell c whose capacity is set per needed set N (0 elsewhere).
+    src_a = np.concatenate([*src, np.arange(ncell)])
+    dst_a = np.concatenate([*dst, np.full(ncell, sink)])
+    cap_a = np.concatenate(cap)
+    icap = np.floor(np.minimum(cap_a, 1000.0) * scale).astype(np.int32)
+    g = csr_matrix((np.concatenate([icap, np.ones(ncell, np.int32)]),
+                    (src_a, dst_a)), shape=(ncell + 1, ncell + 1))
+    g.sum_duplicates()
+    g.sort_indices()
+    # position of each c → sink arc in g.data (sink is the last column)
+    sink_pos = g.indptr[1:ncell + 1] - 1
+    base = g.data.copy()
+    base[sink_pos] = 0
+    rows = []
+    seen: set[bytes] = set()
+    covered: list[np.ndarray] = []
+    for nb in need:
+        if any(xs[nb].all() for xs in covered):
+            continue           # a cut of this round already separates N
+        g.data = base.copy()
+        g.data[sink_pos[nb]] = 4 * scale
+        res = maximum_flow(g, ri, sink)
+        if res.flow_value >= scale - 16:        # cut ≥ 1 (up to rounding)
+            continue
+        resid = g - res.flow
+        resid.data = (resid.data > 0).astype(np.int8)
+        resid.eliminate_zeros()
+        reach = np.zeros(ncell + 1, dtype=bool)
+        reach[breadth_first_order(resid, ri, directed=True,
+                                  return_predecessors=False)] = True
+        if reach[sink]:
+            continue
+        xs = ~reach[:ncell]
+        covered.append(xs)
+        ok = st.nbr >= 0
+        into = ok & ~xs[:, None] & xs[np.where(ok, st.nbr, 0)]
+        row = np.nonzero(into.ravel())[0]        # 4·i + k, i ∉ X → X
+        key = row.tobytes()
+        if len(row) and key not in seen:
+            seen.add(key)
+            rows.append(row)
+    return rows
+
+
+@dataclass(frozen=True)
+class _Structure:
+    """The LP's matrices for one region shape and target (the right-hand
+    sides carry the state: robot cell, carried tile, tiles)."""
+
+    nv: int
+    bases: tuple[int, ...]
+    a_eq: Any
+    a_ub: Any
+    n_eq: int
+    n_ub: int
+    fixed: np.ndarray
+    robot_row: np.ndarray
+    hand_row: np.ndarray
+    cell_row: np.ndarray
+    side_rows: tuple[list[int], ...]
+    nbr: np.ndarray
+
+
+@lru_cache(maxsize=64)
+def _structure(w: int, h: int, tcells: tuple[int, ...]) -> _Structure:
+    ncell = w * h
+
+    def idx(x: int, y: int) -> int:
+        return y * w + x if 0 <= x < w and 0 <= y < h else -1
+
     nbr = np.full((ncell, 4), -1, dtype=np.int64)
-    for i, (x, y) in enumerate(cells):
+    for i in range(ncell):
+        x, y = i % w, i // w
         for k, (dx, dy) in enumerate(_DIRS):
             nbr[i, k] = idx(x + dx, y + dy)
     border = [i for i in range(ncell) if (nbr[i] < 0).any()]
     T_, L_, DR, PK = 0, 4 * ncell, 8 * ncell, 12 * ncell
     PS = 16 * ncell                       # self pickups, per border cell
     DS = PS + len(border)                 # self drops
-    tcells = [idx(*c) for c in target]
     END = DS + len(border)
     nv = END + len(tcells)
     bpos = {i: j for j, i in enumerate(border)}
+    end_of = {i: END + j for j, i in enumerate(tcells)}
 
     def v(base: int, i: int, k: int) -> int:
         return base + 4 * i + k
 
     eqs, ubs = _Rows(), _Rows()
     eq, ub = eqs.add, ubs.add
-
-    ri = idx(*r)
-    end_of = {i: END + j for j, i in enumerate(tcells)}
-    carry = 1.0 if state.carrying else 0.0
+    robot_row = np.zeros(ncell, dtype=np.int64)
+    hand_row = np.zeros(ncell, dtype=np.int64)
+    cell_row = np.zeros(ncell, dtype=np.int64)
+    side_rows: list[list[int]] = [[] for _ in range(ncell)]
     fixed = []                 # variables of edges leaving B: fixed to 0
-    for i, c in enumerate(cells):
-        start = 1.0 if i == ri else 0.0
+    for i in range(ncell):
         ks = [k for k in range(4) if nbr[i, k] >= 0]
         fixed.extend(v(base, i, k) for base in (T_, L_, DR, PK)
                      for k in range(4) if nbr[i, k] < 0)
@@ -160,53 +372,39 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
         dr_by = [v(DR, nbr[i, k], _OPP[k]) for k in ks]
         selfp = [PS + bpos[i]] if i in bpos else []
         selfd = [DS + bpos[i]] if i in bpos else []
-        # 1. robot flow
+        # 1. robot flow (rhs −[c = r])
         terms = [(a, 1.0) for a in t_in]
         terms += [(v(T_, i, k), -1.0) for k in ks]
         if i in end_of:
             terms.append((end_of[i], -1.0))
-        eq(terms, -start)
-        # 2. hand
+        robot_row[i] = len(eqs.b)
+        eq(terms, 0.0)
+        # 2. hand (rhs −[c = r]·carrying)
+        hand_row[i] = len(eqs.b)
         eq([*[(a, 1.0) for a in l_in],
             *[(v(PK, i, k), 1.0) for k in ks], *[(a, 1.0) for a in selfp],
             *[(v(L_, i, k), -1.0) for k in ks],
             *[(v(DR, i, k), -1.0) for k in ks],
-            *[(a, -1.0) for a in selfd]], -(carry * start))
-        # 3. cell
+            *[(a, -1.0) for a in selfd]], 0.0)
+        # 3. cell (rhs [c ∈ C] − [c ∈ T])
+        cell_row[i] = len(eqs.b)
         eq([*[(a, 1.0) for a in pk_by], *[(a, 1.0) for a in selfp],
-            *[(a, -1.0) for a in dr_by], *[(a, -1.0) for a in selfd]],
-           float(c in tiles) - float(c in target))
+            *[(a, -1.0) for a in dr_by], *[(a, -1.0) for a in selfd]], 0.0)
         for k in ks:
             ub([(v(L_, i, k), 1.0), (v(T_, i, k), -1.0)], 0.0)
         if i in bpos:
             continue
-        # 4. sides (off the border)
+        # 4. sides, off the border (rhs [c = r])
         for j, k in enumerate(ks):
             d, p = v(DR, i, k), v(PK, i, k)
+            side_rows[i].append(len(ubs.b))
             ub([(d, 1.0), (p, -1.0), *[(a, -1.0) for a in t_in],
-                (t_in[j], 1.0)], start)
+                (t_in[j], 1.0)], 0.0)
+            side_rows[i].append(len(ubs.b))
             ub([(p, 1.0), (d, -1.0), *[(a, -1.0) for a in t_in],
-                (v(T_, i, k), 1.0)], start)
+                (v(T_, i, k), 1.0)], 0.0)
     eq([(END + j, 1.0) for j in range(len(tcells))], 1.0)
-
-    me, ml = cost.move_empty, cost.move_loaded
-    obj = np.zeros(nv)
-    obj[T_:L_] = me
-    obj[L_:DR] = ml - me
-    obj[DR:PK] = cost.dropoff
-    obj[PK:PS] = cost.pickup
-    obj[PS:DS] = cost.pickup
-    obj[DS:END] = cost.dropoff
-    bounds = np.zeros((nv, 2))
-    bounds[:, 1] = np.inf
-    bounds[fixed, 1] = 0.0
-    res = linprog(obj, A_ub=ubs.matrix(nv), b_ub=ubs.rhs(),
-                  A_eq=eqs.matrix(nv), b_eq=eqs.rhs(), bounds=bounds,
-                  method="highs", options={"time_limit": float(time_limit)})
-    if res.status != 0:
-        return None
-    val = float(res.fun) - 1e-6   # solver tolerance
-    weights = (me, ml, cost.pickup, cost.dropoff)
-    if all(float(q).is_integer() for q in weights):
-        val = float(np.ceil(val))  # every schedule costs an integer
-    return max(val, 0.0)
+    return _Structure(nv, (T_, L_, DR, PK, PS, DS, END), eqs.matrix(nv),
+                      ubs.matrix(nv), len(eqs.b), len(ubs.b),
+                      np.array(fixed, dtype=np.int64), robot_row, hand_row,
+                      cell_row, tuple(side_rows), nbr)

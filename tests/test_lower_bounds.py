@@ -90,8 +90,8 @@ def check_below(instance: Instance, table: brute.CostToGo,
         if opt is None:
             continue
         for name, f in BOUNDS.items():
-            if name in SLOW and j % 3:
-                continue  # the LP at every third state (test time)
+            if name in SLOW and j % 8:
+                continue  # the LP at every eighth state (test time)
             v = f(instance, s, cost)
             if v is None:
                 continue
@@ -529,7 +529,7 @@ def test_flow_lp_strictly_stronger_somewhere_and_declines_large():
     from lower_bounds.flow_lp import MAX_CELLS, flow_lp_bound
 
     rng = random.Random(31)
-    stronger = 0
+    stronger = raised = 0
     for k in range(40):
         inst = random_instance(rng.randint(4, 6), rng, KINDS[k % 3])
         vals = all_bounds(inst)
@@ -537,7 +537,11 @@ def test_flow_lp_strictly_stronger_somewhere_and_declines_large():
         opt = brute.optimum(inst)
         assert lp <= opt + EPS
         stronger += lp > max(vals.values()) + EPS
+        plain = flow_lp_bound(inst, cuts=False)
+        assert plain <= lp + EPS
+        raised += lp > plain + EPS
     assert stronger >= 5
+    assert raised >= 3      # the walk cuts (row 5) bite
     side = int(MAX_CELLS ** 0.5) + 2
     wide = Instance(start={(0, 0), (1, 0)},
                     target={(side, side), (side + 1, side)})

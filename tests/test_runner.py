@@ -34,8 +34,10 @@ def small_sets():
 
 
 def test_resume_after_partial_run(tmp_path, small_sets):
+    # Bounds off: resuming is the subject (the dask test keeps them on).
     jobs = make_jobs(small_sets, ["glc", "mwpm"], costs=["unit",
-                                                        "pickup=3"])
+                                                        "pickup=3"],
+                     with_bounds=False)
     full = tmp_path / "full.jsonl"
     run(jobs, full, workers=1, progress=False)
     part = tmp_path / "part.jsonl"
@@ -59,7 +61,8 @@ def test_killed_process_then_resume(tmp_path, small_sets):
     out = tmp_path / "killed.jsonl"
     cmd = [sys.executable, "-m", "experiments.cli", "run", "--sets",
            str(sets), "--algorithms", "glc", "mwpm", "ch2c", "--cost",
-           "unit", "--workers", "1", "--no-progress", "-o", str(out)]
+           "unit", "--workers", "1", "--no-progress", "--no-bounds",
+           "-o", str(out)]
     proc = subprocess.Popen(cmd, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     deadline = time.time() + 60
