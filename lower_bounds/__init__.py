@@ -16,6 +16,7 @@ optimum (the caterpillar example).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 from instances.cost import CostModel
@@ -51,21 +52,45 @@ BOUNDS: dict[str, Bound] = {
 }
 
 
+#: Bounds that take a ``time_limit`` (seconds) and may use all of it.
+TIMED = ("flow_lp",)
+#: Bounds skipped once a ``time_limit`` given to :func:`all_bounds` is
+#: used up (the others take microseconds to milliseconds).
+EXPENSIVE = ("flow_lp", "marginal")
+
+
 def all_bounds(instance: Instance, state: State | None = None,
-               cost: CostModel | None = None) -> dict[str, float]:
-    """Every bound of :data:`BOUNDS` that accepts ``cost`` (None skipped)."""
+               cost: CostModel | None = None,
+               time_limit: float | None = None) -> dict[str, float]:
+    """Every bound of :data:`BOUNDS` that accepts ``cost`` (None skipped).
+
+    With ``time_limit`` the :data:`EXPENSIVE` bounds are skipped once the
+    time is used up and the :data:`TIMED` ones get what is left (a
+    skipped or unfinished bound is simply absent: the rest stay valid)."""
+    deadline = None if time_limit is None else time.perf_counter() + \
+        time_limit
     out: dict[str, float] = {}
     for name, f in BOUNDS.items():
-        v = f(instance, state, cost)
+        if deadline is not None and name in EXPENSIVE:
+            left = deadline - time.perf_counter()
+            if left <= 0:
+                continue
+            v = (f(instance, state, cost, time_limit=left)
+                 if name in TIMED else f(instance, state, cost))
+        else:
+            v = f(instance, state, cost)
         if v is not None:
             out[name] = float(v)
     return out
 
 
 def best_lower_bound(instance: Instance, state: State | None = None,
-                     cost: CostModel | None = None) -> float:
-    """The maximum of the valid bounds (0 if none applies)."""
-    return max(all_bounds(instance, state, cost).values(), default=0.0)
+                     cost: CostModel | None = None,
+                     time_limit: float | None = None) -> float:
+    """The maximum of the valid bounds (0 if none applies); ``time_limit``
+    as in :func:`all_bounds`."""
+    return max(all_bounds(instance, state, cost, time_limit).values(),
+               default=0.0)
 
 
 __all__ = [

@@ -786,7 +786,8 @@ def _safe_run(s: _Search) -> tuple[bool, float]:
         return False, min(getattr(s, "root_bound", 0.0), s.UB)
 
 
-def _library_bound(instance: Instance, cost: CostModel
+def _library_bound(instance: Instance, cost: CostModel,
+                   time_limit: float | None = None
                    ) -> tuple[float, str | None]:
     """``lower_bounds.best_lower_bound`` at the start and the name of the
     bound that gave it (``(0, None)`` if missing).
@@ -798,7 +799,7 @@ def _library_bound(instance: Instance, cost: CostModel
     except ImportError:
         return 0.0, None
     try:
-        vals = all_bounds(instance, None, cost)
+        vals = all_bounds(instance, None, cost, time_limit)
     except Exception:  # a broken bound must not stop A*
         return 0.0, None
     if not vals:
@@ -915,7 +916,9 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     if known_bound is not None:
         extra, extra_src = float(known_bound), "caller"
     elif root_bounds:
-        extra, extra_src = _library_bound(instance, cost)
+        # the expensive bounds (LPs) may take a fifth of the time
+        extra, extra_src = _library_bound(
+            instance, cost, None if time_limit is None else 0.2 * time_limit)
     else:
         extra, extra_src = 0.0, None
     seed_cost = math.inf

@@ -157,11 +157,19 @@ def _exact(instance: Instance, cost: CostModel, best: Schedule,
     return best, best_cost, lb, proved
 
 
-def _lower_bound(instance: Instance, cost: CostModel) -> float | None:
+#: Share of the time limit the expensive lower bounds may take.
+BOUND_SHARE = 0.15
+
+
+def _lower_bound(instance: Instance, cost: CostModel,
+                 time_limit: float) -> float | None:
+    """``best_lower_bound`` with its expensive bounds held to
+    ``time_limit`` seconds (so a short run does not overrun)."""
     try:
         from lower_bounds import best_lower_bound
 
-        return float(best_lower_bound(instance, None, cost))
+        return float(best_lower_bound(instance, None, cost,
+                                      time_limit=max(0.0, time_limit)))
     except Exception:  # a broken bound must not stop the search
         return None
 
@@ -254,7 +262,9 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
     # Reserve time for the final replay (about one verification).
     reserve = 3.0 * t_verify  # our final replay and the registry's
     stop = deadline - reserve
-    lb = _lower_bound(instance, cost) if now() < stop else None
+    lb = (_lower_bound(instance, cost, min(BOUND_SHARE * limit,
+                                           stop - now()))
+          if now() < stop else None)
     if instance.n <= exact_max_n and now() < stop:
         best, best_cost, lb, proved = _exact(instance, cost, best, best_cost,
                                              lb, min(exact_share * limit,

@@ -547,3 +547,17 @@ def test_flow_lp_strictly_stronger_somewhere_and_declines_large():
                     target={(side, side), (side + 1, side)})
     assert flow_lp_bound(wide) is None
     assert flow_lp_bound(caterpillar(), time_limit=0.0) is None
+
+
+def test_time_limit_skips_only_the_expensive_bounds():
+    """all_bounds(time_limit=0) leaves out flow_lp and marginal and keeps
+    every other bound at its value."""
+    from lower_bounds import EXPENSIVE
+
+    inst = caterpillar()
+    full = all_bounds(inst)
+    quick = all_bounds(inst, time_limit=0.0)
+    assert set(EXPENSIVE) <= set(full)
+    assert set(quick) == set(full) - set(EXPENSIVE)
+    assert all(quick[k] == full[k] for k in quick)
+    assert best_lower_bound(inst, time_limit=60.0) == max(full.values())
