@@ -89,7 +89,7 @@ def run_job(job: Job) -> dict[str, Any]:
         row.update(status="error", verified=False, counters=None, cost=None,
                    lower_bound=None, runtime_s=time.perf_counter() - t0,
                    meta={"reason": f"{type(e).__name__}: {e}"})
-        return row
+        return _jsonable(row)
     wall = time.perf_counter() - t0
     verified = False
     counters = None
@@ -107,7 +107,7 @@ def run_job(job: Job) -> dict[str, Any]:
         verified=verified, counters=counters, cost=weighted,
         lower_bound=res.lower_bound, runtime_s=wall,
         runtime_algorithm_s=res.runtime_s,
-        meta=_jsonable(res.meta),
+        meta=res.meta,
     )
     if job.with_bounds:
         row["best_lower_bound"] = _cached(
@@ -118,7 +118,10 @@ def run_job(job: Job) -> dict[str, Any]:
             ("tsp", job.instance.name, job.tsp_time_limit,
              _cells_key(job.instance)),
             lambda: _tsp(job.instance, job.tsp_time_limit)))
-    return row
+    # What is written is what is returned: standard JSON, ``null`` for the
+    # ``inf`` bound of an infeasible instance (MODEL.md: a bound "when one
+    # is known"; the status says why).
+    return _jsonable(row)
 
 
 # Per-process cache: the bound and the baseline depend on the instance (and
@@ -159,7 +162,13 @@ def run_group(jobs: Sequence[Job]) -> list[dict[str, Any]]:
 
 
 def _jsonable(obj: Any) -> Any:
-    return json.loads(json.dumps(obj, default=str))
+    """Plain JSON data: non-finite floats (an infeasible instance's
+    ``best_lower_bound`` is ``inf``; a solver's ``meta`` may hold ``±inf``
+    or NaN) become ``null``, other objects their ``str``."""
+    from instances.io import json_safe
+
+    return json.loads(json.dumps(json_safe(obj), default=str,
+                                 allow_nan=False))
 
 
 # ------------------------------------------------------------ resume
@@ -212,8 +221,17 @@ def _status(line: str) -> Any:
         return None
 
 
+def row_to_json(row: dict[str, Any]) -> str:
+    """One row as standard JSON (RFC 8259: no ``NaN``/``Infinity``; every
+    non-finite number is written as ``null``)."""
+    from instances.io import json_safe
+
+    return json.dumps(json_safe(row), separators=(",", ":"), default=str,
+                      allow_nan=False)
+
+
 def _append(fh, row: dict[str, Any]) -> None:
-    fh.write(json.dumps(row, separators=(",", ":"), default=str) + "\n")
+    fh.write(row_to_json(row) + "\n")
     fh.flush()
     os.fsync(fh.fileno())
 

@@ -134,3 +134,30 @@ def test_crashed_rows_are_retried_on_resume(tmp_path, monkeypatch):
     assert [r["algorithm"] for r in new] == ["flaky"]
     final = read_rows(out)
     assert len(final) == 2 and {r["status"] for r in final} == {"feasible"}
+
+
+def _strict_loads(line):
+    def no_constant(name):
+        raise ValueError(f"non-standard JSON constant {name}")
+    return json.loads(line, parse_constant=no_constant)
+
+
+def test_rows_are_strict_json(tmp_path):
+    """An infeasible instance (n = 1, S ≠ T) has best_lower_bound = inf;
+    the row must still be RFC 8259 JSON (null, not Infinity)."""
+    inf_inst = Instance(start={(0, 0)}, target={(3, 0)}, name="one")
+    ok_inst = Instance(start={(0, 0), (1, 0)}, target={(0, 2), (1, 2)},
+                       name="two")
+    jobs = make_jobs({"x": [inf_inst, ok_inst]}, ["glc"])
+    out = tmp_path / "rows.jsonl"
+    new = run(jobs, out, workers=1, progress=False)
+    lines = out.read_text().splitlines()
+    assert len(lines) == 2
+    rows = [_strict_loads(ln) for ln in lines]
+    by = {r["instance"]: r for r in rows}
+    assert by["one"]["status"] == "infeasible"
+    assert by["one"]["best_lower_bound"] is None
+    assert by["two"]["best_lower_bound"] > 0
+    assert _stable(new) == _stable(rows)
+    with pytest.raises(ValueError):
+        _strict_loads('{"a": Infinity}')
