@@ -378,9 +378,10 @@ def cmd_show(a: argparse.Namespace) -> int:
                                    EXIT_INVALID)
         pose = (p.back, p.front)
     if a.output:
-        from experiments import plots
+        from experiments.animate import save
 
-        plots.save(inst, sched, a.output, pose=pose)
+        save(inst, sched, a.output, pose=pose,
+             cost=_cost(a.cost) if a.cost else None)
         print(f"wrote {a.output}", file=sys.stderr)
         return EXIT_OK
     cells = inst.start | inst.target | inst.obstacles
@@ -597,6 +598,8 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--robot", choices=["abstract", "bille"],
                     default="abstract",
                     help="bille: draw the two feet and the heading")
+    sh.add_argument("--cost", help="cost model of the HTML player's "
+                    "'cost so far' counter (default unit)")
     add_bille_rules(sh)
     sh.set_defaults(func=cmd_show)
 

@@ -1,13 +1,14 @@
 """Pictures and animations of instances and schedules (matplotlib).
 
 Every drawing function takes ``ax=None`` and returns the Axes; nothing here
-calls ``plt.show()``.
+calls ``plt.show()``. Writing files (pictures, GIFs, the HTML player) is
+:func:`experiments.animate.save`; this module imports nothing of
+``experiments`` (``animate → plots``, one way).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
-from pathlib import Path
 
 from instances.geometry import Cell, bounding_box
 from instances.instance import Instance
@@ -107,42 +108,3 @@ def _extent(inst: Instance, sched: Schedule | None):
     if sched is not None:
         cells |= {(x, y) for _k, x, y in sched.operations}
     return bounding_box(cells)
-
-
-def save(inst: Instance, sched: Schedule | None, path: str,
-         pose: tuple[Cell, Cell] | None = None) -> None:
-    """Write a picture (``.png``/``.svg``/``.pdf``), or an animation of the
-    schedule (``.gif``, or a self-contained ``.html`` page)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    suffix = Path(path).suffix.lower()
-    if suffix == ".html":
-        from experiments.animate import write_html
-
-        write_html(inst, sched, path)
-        return
-    if suffix == ".gif":
-        from experiments.animate import write_gif
-
-        write_gif(inst, sched, path)
-        return
-    extent = _extent(inst, sched)
-    if sched is None:
-        ax = draw_state(inst, extent=extent,
-                        title=f"{inst.name or 'instance'}: n = {inst.n}")
-        if pose is not None:
-            draw_pose(*pose, ax)
-    else:
-        _fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 5.5))
-        draw_state(inst, ax=a0, extent=extent, title="start")
-        if pose is not None:
-            draw_pose(*pose, a0)
-        tiles, robot = replay(inst, sched)
-        draw_state(inst, tiles, robot, ax=a1, extent=extent,
-                   title=f"after {len(sched)} operations")
-        ax = a1
-    ax.figure.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(ax.figure)
