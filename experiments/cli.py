@@ -165,7 +165,7 @@ def cmd_generate(a: argparse.Namespace) -> int:
                            f"{', '.join(generators.DEFAULT_SETS)}")
         spec = dict(generators.DEFAULT_SETS[a.preset])
         family = spec.pop("family")
-        insts = generators.generate(family, **spec)
+        insts = generators.generate(family, **spec, **_obstacle_kw(a))
     else:
         if a.family is None or a.count is None or a.seed is None:
             raise CLIError("generate needs FAMILY, --count and --seed "
@@ -186,6 +186,7 @@ def cmd_generate(a: argparse.Namespace) -> int:
             kw["scaled"] = a.scaled
         if a.robot != "default":
             kw["robot"] = a.robot
+        kw.update(_obstacle_kw(a))
         try:
             insts = generators.generate(a.family, a.count, a.seed, **kw)
         except ValueError as e:
@@ -193,6 +194,26 @@ def cmd_generate(a: argparse.Namespace) -> int:
     write_instances(a.output, insts)
     print(f"wrote {len(insts)} instances to {a.output}", file=sys.stderr)
     return EXIT_OK
+
+
+def _obstacle_kw(a: argparse.Namespace) -> dict[str, Any]:
+    """``generate``'s obstacle options, checked before anything runs."""
+    d, m = a.obstacles, a.obstacle_margin
+    if d is None:
+        if m is not None:
+            raise CLIError("--obstacle-margin needs --obstacles DENSITY")
+        return {}
+    if not (0 <= d < 1):
+        raise CLIError(f"--obstacles takes a density in [0, 1), got {d:g}")
+    if m is not None and m < 0:
+        raise CLIError(f"--obstacle-margin must be >= 0, got {m}")
+    if d == 0:
+        return {}
+    from experiments.study_obstacles import check_solvable
+    from instances.generators import DEFAULT_OBSTACLE_MARGIN
+
+    return {"obstacles": d, "check": check_solvable,
+            "obstacle_margin": DEFAULT_OBSTACLE_MARGIN if m is None else m}
 
 
 def cmd_solve(a: argparse.Namespace) -> int:
@@ -524,6 +545,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="robot start: MODEL.md's default rule or a random "
                         "start tile")
     g.add_argument("--preset", help="reproduce a bundled set by name")
+    g.add_argument("--obstacles", type=float, metavar="DENSITY",
+                   help="obstacle cells: this share of the free cells of "
+                        "the bounding box of S and T grown by the margin, "
+                        "drawn at random (seeded); kept only when GLC or "
+                        "exact A* (n <= 10) solves the instance, or when "
+                        "one proves it infeasible (meta.feasible)")
+    g.add_argument("--obstacle-margin", type=int, metavar="M",
+                   help="cells added around the bounding box (default 2)")
     g.add_argument("-o", "--output", required=True)
     g.set_defaults(func=cmd_generate)
 

@@ -72,10 +72,13 @@ __all__ = [
     "generate",
     "generate_one",
     "load_bundled",
+    "obstacle_region",
     "overlapping_family",
+    "place_obstacles",
     "separation_case",
     "snakey",
     "snakey_family",
+    "with_obstacles",
     "write_default_sets",
 ]
 
@@ -86,6 +89,18 @@ DEFAULT_GAP: tuple[int, int] = (1, 10)
 
 Range = int | Sequence[int]
 RngLike = random.Random | int
+
+#: Obstacles are placed in the bounding box of S ∪ T grown by this many
+#: cells on every side (see :func:`obstacle_region`).
+DEFAULT_OBSTACLE_MARGIN = 2
+#: Draws of obstacle sets tried per instance before giving up.
+OBSTACLE_ATTEMPTS = 20
+
+#: A solvability check for :func:`with_obstacles`: ``check(instance)`` →
+#: ``(verdict, how)``, verdict ``"solvable"``, ``"infeasible"`` (proven) or
+#: ``None`` (unknown: draw again). ``instances/`` imports no solver, so the
+#: caller supplies it (``experiments.study_obstacles.check_solvable``).
+Check = Callable[[Instance], tuple[str | None, str]]
 
 
 # ------------------------------------------------------------ validation
@@ -471,6 +486,84 @@ FAMILIES: dict[str, Callable[..., Instance]] = {
 }
 
 
+# ------------------------------------------------------------ obstacles
+def obstacle_region(instance: Instance, margin: int = DEFAULT_OBSTACLE_MARGIN
+                    ) -> tuple[int, int, int, int]:
+    """``(x0, y0, x1, y1)``, inclusive: the bounding box of S ∪ T grown by
+    ``margin`` cells on every side, where :func:`place_obstacles` puts
+    obstacles."""
+    x0, y0, x1, y1 = bounding_box(set(instance.start) | set(instance.target))
+    return x0 - margin, y0 - margin, x1 + margin, y1 + margin
+
+
+def _check_density(density: Any, margin: Any) -> None:
+    if isinstance(density, bool) or not isinstance(density, (int, float)) \
+            or not 0 <= density < 1 or math.isnan(density):
+        raise ValueError(f"obstacle density must be in [0, 1), got "
+                         f"{density!r}")
+    if not _is_int(margin) or margin < 0:
+        raise ValueError(f"obstacle margin must be an int >= 0, got "
+                         f"{margin!r}")
+
+
+def place_obstacles(instance: Instance, density: float, seed: int, *,
+                    margin: int = DEFAULT_OBSTACLE_MARGIN) -> Instance:
+    """``instance`` with ``round(density · m)`` obstacle cells drawn
+    uniformly without replacement (``random.Random(seed)``) from the ``m``
+    cells of :func:`obstacle_region` that are not in S ∪ T; ``meta``
+    records ``obstacle_density``, ``obstacle_margin``, ``obstacle_seed``
+    and ``obstacle_count``. Density 0 returns ``instance`` itself. No
+    solvability check (see :func:`with_obstacles`)."""
+    _check_density(density, margin)
+    if density == 0:
+        return instance
+    x0, y0, x1, y1 = obstacle_region(instance, margin)
+    used = set(instance.start) | set(instance.target)
+    free = [(x, y) for y in range(y0, y1 + 1) for x in range(x0, x1 + 1)
+            if (x, y) not in used]
+    k = round(density * len(free))
+    obst = frozenset(random.Random(seed).sample(free, k))
+    meta = dict(instance.meta)
+    meta.update(obstacle_density=density, obstacle_margin=margin,
+                obstacle_seed=seed, obstacle_count=k)
+    return Instance(instance.start, instance.target, instance.robot,
+                    name=instance.name, obstacles=obst, meta=meta)
+
+
+def with_obstacles(instance: Instance, density: float, seed: int, *,
+                   margin: int = DEFAULT_OBSTACLE_MARGIN,
+                   check: Check | None = None,
+                   attempts: int = OBSTACLE_ATTEMPTS) -> Instance:
+    """Obstacles for ``instance`` (seeded by ``seed``), kept only when
+    ``check`` calls them solvable or proves them infeasible.
+
+    Draw ``a = 0, 1, …`` uses :func:`place_obstacles` with seed
+    ``derive_seed(seed, a)``; a draw whose verdict is unknown is replaced
+    by the next one. ``meta`` gets ``feasible`` (True, False when proven
+    infeasible, None when every draw stayed unknown), ``feasibility``
+    (``how`` of the check) and ``obstacle_attempt``. Without ``check`` the
+    first draw is returned unchecked. Density 0 returns ``instance``.
+    """
+    _check_density(density, margin)
+    if density == 0:
+        return instance
+    inst = instance
+    for a in range(max(1, attempts)):
+        inst = place_obstacles(instance, density, derive_seed(seed, a),
+                               margin=margin)
+        inst.meta["obstacle_attempt"] = a
+        if check is None:
+            return inst
+        verdict, how = check(inst)
+        if verdict is not None:
+            inst.meta["feasible"] = verdict == "solvable"
+            inst.meta["feasibility"] = how
+            return inst
+    inst.meta["feasible"] = None
+    inst.meta["feasibility"] = f"unknown after {attempts} draws"
+    return inst
+
+
 # ------------------------------------------------------------ sets
 def derive_seed(seed: int, index: int) -> int:
     """The 63-bit seed of instance ``index`` of a set with seed ``seed``
@@ -491,25 +584,37 @@ def _family(family: str) -> Callable[..., Instance]:
 
 def generate_one(family: str, seed: int, index: int, *,
                  tiles: Range = DEFAULT_TILES, gap: Range = DEFAULT_GAP,
-                 scaled: int | None = None,
+                 scaled: int | None = None, obstacles: float = 0.0,
+                 obstacle_margin: int = DEFAULT_OBSTACLE_MARGIN,
+                 check: Check | None = None,
                  **params: Any) -> Instance:
     """Instance ``index`` of ``generate(family, count, seed, ...)`` for any
     ``count > index``, generated alone."""
     fn = _family(family)
     if not _is_int(index) or index < 0:
         raise ValueError(f"index must be an int >= 0, got {index!r}")
-    return fn(derive_seed(seed, index), index=index, tiles=tiles, gap=gap,
-              scaled=scaled, set_seed=seed, **params)
+    _check_density(obstacles, obstacle_margin)
+    inst_seed = derive_seed(seed, index)
+    inst = fn(inst_seed, index=index, tiles=tiles, gap=gap, scaled=scaled,
+              set_seed=seed, **params)
+    return with_obstacles(inst, obstacles, inst_seed,
+                          margin=obstacle_margin, check=check)
 
 
 def generate(family: str, count: int, seed: int, *,
              tiles: Range = DEFAULT_TILES, gap: Range = DEFAULT_GAP,
-             scaled: int | None = None, **params: Any) -> list[Instance]:
+             scaled: int | None = None, obstacles: float = 0.0,
+             obstacle_margin: int = DEFAULT_OBSTACLE_MARGIN,
+             check: Check | None = None,
+             **params: Any) -> list[Instance]:
     """``count`` instances of ``family`` (a key of :data:`FAMILIES`).
 
     Instance i is ``FAMILIES[family](derive_seed(seed, i), index=i, ...)``,
     so the set is deterministic and any member can be regenerated alone.
     Extra ``params`` (``robot``, ``case``) go to the family function.
+    ``obstacles`` > 0 adds obstacles with that density around S ∪ T
+    (:func:`with_obstacles`, seeded by the instance's seed, checked by
+    ``check``); 0 gives exactly the instances without the option.
     Raises ValueError on bad arguments (checked before generating).
     """
     fn = _family(family)
@@ -520,9 +625,14 @@ def generate(family: str, count: int, seed: int, *,
     # Validate once up front (also for families that ignore ``gap``).
     _validate(tiles, gap if gap is not None else DEFAULT_GAP, scaled,
               params.get("robot", "default"))
-    return [fn(derive_seed(seed, i), index=i, tiles=tiles, gap=gap,
-               scaled=scaled, set_seed=seed, **params)
-            for i in range(count)]
+    _check_density(obstacles, obstacle_margin)
+    out = []
+    for i in range(count):
+        inst = fn(derive_seed(seed, i), index=i, tiles=tiles, gap=gap,
+                  scaled=scaled, set_seed=seed, **params)
+        out.append(with_obstacles(inst, obstacles, derive_seed(seed, i),
+                                  margin=obstacle_margin, check=check))
+    return out
 
 
 #: The four bundled sets (instances/data/<name>.jsonl), 1000 instances

@@ -301,3 +301,64 @@ def test_load_bundled():
     assert all(separation_case(i) == "both" for i in insts)
     with pytest.raises(ValueError, match="unknown bundled set"):
         load_bundled("nope")
+
+
+# ------------------------------------------------------------ obstacles
+def _obstacle_set(density, seed=11, check=None, family="snakey"):
+    return generate(family, 4, seed, tiles=(6, 20), obstacles=density,
+                    check=check)
+
+
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_obstacles_valid_and_off_start_and_target(family):
+    from instances.generators import obstacle_region
+
+    for inst in _obstacle_set(0.2, family=family):
+        again = Instance.from_dict(json.loads(instance_to_json(inst)))
+        assert again.obstacles == inst.obstacles  # MODEL.md's format
+        assert not inst.obstacles & (inst.start | inst.target)
+        x0, y0, x1, y1 = obstacle_region(inst)
+        assert all(x0 <= x <= x1 and y0 <= y <= y1
+                   for x, y in inst.obstacles)
+        m = (x1 - x0 + 1) * (y1 - y0 + 1) - len(inst.start | inst.target)
+        assert len(inst.obstacles) == round(0.2 * m) > 0
+        assert inst.meta["obstacle_density"] == 0.2
+
+
+def test_obstacles_seeded():
+    a = [instance_to_json(i) for i in _obstacle_set(0.1)]
+    assert a == [instance_to_json(i) for i in _obstacle_set(0.1)]
+    assert a != [instance_to_json(i) for i in _obstacle_set(0.1, seed=12)]
+    one = generate_one("snakey", 11, 2, tiles=(6, 20), obstacles=0.1)
+    assert instance_to_json(one) == a[2]
+
+
+def test_density_zero_is_the_plain_generator():
+    plain = [instance_to_json(i) for i in generate("boxy", 5, 3)]
+    assert plain == [instance_to_json(i)
+                     for i in generate("boxy", 5, 3, obstacles=0.0)]
+
+
+def test_obstacle_draws_follow_the_check():
+    calls = []
+
+    def unknown_twice(inst):
+        calls.append(inst.obstacles)
+        return (None, "unknown") if len(calls) <= 2 else ("solvable", "x")
+
+    inst = generate("boxy", 1, 4, tiles=10, obstacles=0.15,
+                    check=unknown_twice)[0]
+    assert len(calls) == 3 and len(set(calls)) == 3
+    assert inst.obstacles == calls[-1]
+    assert inst.meta["obstacle_attempt"] == 2
+    assert inst.meta["feasible"] is True
+    bad = generate("boxy", 1, 4, tiles=10, obstacles=0.15,
+                   check=lambda i: ("infeasible", "proof"))[0]
+    assert bad.meta["feasible"] is False
+    assert bad.meta["feasibility"] == "proof"
+
+
+def test_obstacle_arguments_checked():
+    for d in (-0.1, 1.0, float("nan"), "0.1"):
+        with pytest.raises(ValueError, match="density"):
+            generate("boxy", 1, 1, obstacles=d)
