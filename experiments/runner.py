@@ -41,7 +41,9 @@ class Job:
     time_limit: float | None = None
     with_bounds: bool = True
     with_tsp: bool = False
-    tsp_time_limit: float = 10.0
+    #: Seconds for the TSP baseline; None: scaled with n
+    #: (:func:`lower_bounds.tsp_paper.scaled_time_limit`).
+    tsp_time_limit: float | None = None
 
     @property
     def key(self) -> str:
@@ -148,12 +150,20 @@ def _lower_bound(inst: Instance, cost: CostModel) -> float:
     return lb.best_lower_bound(inst, cost=cost)
 
 
-def _tsp(inst: Instance, time_limit: float) -> dict[str, Any]:
+def _tsp(inst: Instance, time_limit: float | None) -> dict[str, Any]:
+    """The baseline's value, whether it is proven optimal (``tsp_status``),
+    its relative gap and bound, the limit it had and the time it took."""
     import lower_bounds as lb
+    from lower_bounds.tsp_paper import scaled_time_limit
 
+    if time_limit is None:
+        time_limit = scaled_time_limit(inst.n)
+    t0 = time.perf_counter()
     base = lb.tsp_paper(inst, time_limit=time_limit)
     return {"tsp_paper": base.value, "tsp_status": base.status,
-            "tsp_gap": base.gap}
+            "tsp_gap": base.gap, "tsp_bound": base.bound,
+            "tsp_method": base.method, "tsp_time_limit": time_limit,
+            "tsp_runtime_s": time.perf_counter() - t0}
 
 
 def run_group(jobs: Sequence[Job]) -> list[dict[str, Any]]:
@@ -242,7 +252,7 @@ def make_jobs(sets: dict[str, Sequence[Instance]], algorithms: Sequence[str],
               params: dict[str, dict[str, Any]] | None = None,
               seeds: Sequence[int] = (0,), time_limit: float | None = None,
               with_bounds: bool = True, with_tsp: bool = False,
-              tsp_time_limit: float = 10.0) -> list[Job]:
+              tsp_time_limit: float | None = None) -> list[Job]:
     """The cross product, in a deterministic order."""
     jobs = []
     for set_name, insts in sets.items():

@@ -372,16 +372,36 @@ def brute_tsp(inst: Instance) -> float:
     return best
 
 
-def test_tsp_paper_equals_brute_force_tour():
+@pytest.mark.parametrize("method", ["auto", "dfj", "cpsat"])
+def test_tsp_paper_equals_brute_force_tour(method):
     for inst in sample(24, 8, 2, 4):
-        r = tsp_paper(inst, time_limit=10, num_workers=1)
+        r = tsp_paper(inst, time_limit=10, num_workers=1, method=method)
         assert r.status == "optimal"
+        assert r.method == ("cpsat" if method == "cpsat" else "dfj")
         assert r.tour_length == brute_tsp(inst)
         assert r.value == r.tour_length - 2 * inst.n
         assert r.bound == r.value and r.gap == 0
         assert len(r.pairs) == inst.n
         assert sorted(p for p, _ in r.pairs) == sorted(inst.start)
         assert sorted(q for _, q in r.pairs) == sorted(inst.target)
+
+
+def test_tsp_paper_dfj_agrees_with_cpsat_mid_size():
+    """DFJ (HiGHS, subtour cuts) and CP-SAT prove the same tours at
+    n = 10..30, and the tour the pairs describe has the reported length."""
+    from instances.generators import generate
+    from lower_bounds.tsp_paper import scaled_time_limit
+
+    for inst in generate("overlapping", 3, 77, tiles=(10, 30)):
+        a = tsp_paper(inst, time_limit=20, method="dfj")
+        b = tsp_paper(inst, time_limit=20, method="cpsat")
+        assert a.status == b.status == "optimal"
+        assert a.value == b.value
+        walk = [c for p in a.pairs for c in p]
+        assert sum(manhattan(u, v) for u, v in itertools.pairwise(walk)) \
+            == a.tour_length
+    assert scaled_time_limit(10) == 2.0 and scaled_time_limit(100) == 25.0
+    assert scaled_time_limit(10**4) == 60.0
 
 
 def test_tsp_paper_is_not_a_lower_bound():
