@@ -654,7 +654,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--limit", type=int, help="first N instances per set")
     r.add_argument("--tsp", action="store_true",
                    help="also compute the paper's TSP baseline per row")
-    r.add_argument("--tsp-time-limit", type=_tsp_seconds, default=10.0)
+    r.add_argument("--tsp-time-limit", type=_tsp_seconds, default=None,
+                   help="seconds per TSP baseline (default: scaled with "
+                        "n, n²/400 in [2, 60])")
     r.add_argument("--no-bounds", action="store_true")
     add_parallel(r)
     r.add_argument("-o", "--output", required=True,
@@ -666,8 +668,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="small subset, a few minutes")
     rp.add_argument("--limit", type=int,
                     help="instances per set (default: all, or 25 quick)")
-    rp.add_argument("--tsp-time-limit", type=_tsp_seconds, default=10.0,
-                    help="CP-SAT seconds per TSP baseline (gap recorded)")
+    rp.add_argument("--tsp-time-limit", type=_tsp_seconds, default=None,
+                    help="seconds per TSP baseline (default: scaled with "
+                         "n, n²/400 in [2, 60]; status and gap recorded)")
     add_parallel(rp)
     rp.add_argument("-o", "--output", required=True, help="directory")
     rp.set_defaults(func=cmd_reproduce)
