@@ -313,7 +313,7 @@ def cost_model_study(rows: list[dict], path: Path,
 # ------------------------------------------------------------ driver
 def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
               scheduler: str | None = None, progress: bool = True,
-              limit: int | None = None, tsp_time_limit: float = 10.0
+              limit: int | None = None, tsp_time_limit: float | None = None
               ) -> Path:
     """Run the study and write figures and ``summary.md`` to ``out_dir``.
 
@@ -350,9 +350,42 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
                          out / "bisector.png")
     ratios = ratio_study(rows, small_rows, out / "ratios.png")
     cm = cost_model_study(rows, out / "cost_models.png")
+    from experiments.study_obstacles import run_study, summary_lines
+
+    obst = run_study(out, quick=quick, workers=workers, scheduler=scheduler,
+                     progress=progress)
     text = _summary(rows, fits, pair_fits, strat, bis, ratios, cm, quick)
+    text += "\n".join(_tsp_lines(rows) + summary_lines(obst)) + "\n"
     (out / "summary.md").write_text(text, encoding="utf-8")
     return out
+
+
+def _tsp_lines(rows: list[dict]) -> list[str]:
+    """How good the x-axis is: the TSP baseline's proofs and gaps."""
+    tsp: dict[tuple, dict] = {}
+    for r in rows:
+        if r.get("tsp_paper") is not None:
+            tsp[(r["set"], r["index"])] = r
+    lines = ["", "## TSP baseline (the x-axis)", "",
+             "| set | instances | proven optimal | mean gap | max gap | "
+             "mean s | max s |", "|---|---|---|---|---|---|---|"]
+    for s in sorted({k[0] for k in tsp}):
+        rr = [v for k, v in tsp.items() if k[0] == s]
+        gaps = [v.get("tsp_gap") or 0.0 for v in rr]
+        secs = [v["tsp_runtime_s"] for v in rr if "tsp_runtime_s" in v]
+        proven = sum(v.get("tsp_status") == "optimal" for v in rr)
+        lines.append(
+            f"| {s} | {len(rr)} | {proven} ({100 * proven / len(rr):.0f} %)"
+            f" | {100 * statistics.fmean(gaps):.2f} % | "
+            f"{100 * max(gaps):.2f} % | {_mean(secs)} | "
+            f"{max(secs):.1f} |" if secs else
+            f"| {s} | {len(rr)} | {proven} | "
+            f"{100 * statistics.fmean(gaps):.2f} % | "
+            f"{100 * max(gaps):.2f} % | – | – |")
+    lines += ["", "Gap = (tour − proven tour bound) ÷ tour. Time limit per "
+              "instance: `lower_bounds.tsp_paper.scaled_time_limit` "
+              "(n²/400 s, 2–60 s) unless `--tsp-time-limit` is given."]
+    return lines
 
 
 def _small_instances(count: int) -> list[Instance]:

@@ -45,3 +45,34 @@ def test_generate_obstacles_cli(tmp_path, capsys):
     capsys.readouterr()
     assert _gen(bad, "--obstacles", "1") == 2 and not bad.exists()
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def _row(s, i, alg, cost, status=None, reason=None):
+    return {"set": s, "index": i, "algorithm": alg, "cost": cost,
+            "status": status or ("feasible" if cost else "failed"),
+            "meta": {"reason": reason} if reason else {}}
+
+
+def test_summary_counts_failures_honestly():
+    from experiments.study_obstacles import summarise, summary_lines
+
+    rows = [_row("obst0.1", 0, "glc", 20), _row("obst0.1", 0, "lns", 10),
+            _row("obst0.1", 0, "ch2c", None,
+                 reason="ch2c does not support obstacles"),
+            _row("obst0.1", 1, "glc", None, "infeasible"),
+            _row("obst0.1", 1, "ch2c", None, reason="no"),
+            _row("obst0.1", 2, "glc", None, "timeout")]
+    small = [_row("obst0.1", 0, "astar", 8, "optimal"),
+             _row("obst0.1", 0, "glc", 12)]
+    e = summarise(rows, small)["densities"][0.1]
+    assert (e["instances"], e["solvable"], e["infeasible"],
+            e["unknown"]) == (3, 1, 1, 1)
+    ch2c = e["algorithms"]["ch2c"]
+    assert (ch2c["runs"], ch2c["solved"]) == (1, 0)
+    assert ch2c["reasons"] == {"ch2c does not support obstacles": 1}
+    assert e["algorithms"]["glc"]["vs_best"] == 2.0
+    assert e["small"]["vs_opt"]["glc"] == {"solved": 1, "of": 1,
+                                           "mean": 1.5}
+    text = "\n".join(summary_lines({"densities": {0.1: e}}))
+    assert "| 0.1 | 3 | 1 | 1 | 1 | 1/1 | 0/0 | 0/0 | 0/1 | 1/1 |" in text
+    assert "CH2C: ch2c does not support obstacles × 1" in text
