@@ -165,7 +165,7 @@ def cmd_generate(a: argparse.Namespace) -> int:
                            f"{', '.join(generators.DEFAULT_SETS)}")
         spec = dict(generators.DEFAULT_SETS[a.preset])
         family = spec.pop("family")
-        insts = generators.generate(family, **spec)
+        insts = generators.generate(family, **spec, **_obstacle_kw(a))
     else:
         if a.family is None or a.count is None or a.seed is None:
             raise CLIError("generate needs FAMILY, --count and --seed "
@@ -186,6 +186,7 @@ def cmd_generate(a: argparse.Namespace) -> int:
             kw["scaled"] = a.scaled
         if a.robot != "default":
             kw["robot"] = a.robot
+        kw.update(_obstacle_kw(a))
         try:
             insts = generators.generate(a.family, a.count, a.seed, **kw)
         except ValueError as e:
@@ -193,6 +194,26 @@ def cmd_generate(a: argparse.Namespace) -> int:
     write_instances(a.output, insts)
     print(f"wrote {len(insts)} instances to {a.output}", file=sys.stderr)
     return EXIT_OK
+
+
+def _obstacle_kw(a: argparse.Namespace) -> dict[str, Any]:
+    """``generate``'s obstacle options, checked before anything runs."""
+    d, m = a.obstacles, a.obstacle_margin
+    if d is None:
+        if m is not None:
+            raise CLIError("--obstacle-margin needs --obstacles DENSITY")
+        return {}
+    if not (0 <= d < 1):
+        raise CLIError(f"--obstacles takes a density in [0, 1), got {d:g}")
+    if m is not None and m < 0:
+        raise CLIError(f"--obstacle-margin must be >= 0, got {m}")
+    if d == 0:
+        return {}
+    from experiments.study_obstacles import check_solvable
+    from instances.generators import DEFAULT_OBSTACLE_MARGIN
+
+    return {"obstacles": d, "check": check_solvable,
+            "obstacle_margin": DEFAULT_OBSTACLE_MARGIN if m is None else m}
 
 
 def cmd_solve(a: argparse.Namespace) -> int:
@@ -378,9 +399,10 @@ def cmd_show(a: argparse.Namespace) -> int:
                                    EXIT_INVALID)
         pose = (p.back, p.front)
     if a.output:
-        from experiments import plots
+        from experiments.animate import save
 
-        plots.save(inst, sched, a.output, pose=pose)
+        save(inst, sched, a.output, pose=pose,
+             cost=_cost(a.cost) if a.cost else None)
         print(f"wrote {a.output}", file=sys.stderr)
         return EXIT_OK
     cells = inst.start | inst.target | inst.obstacles
@@ -523,6 +545,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="robot start: MODEL.md's default rule or a random "
                         "start tile")
     g.add_argument("--preset", help="reproduce a bundled set by name")
+    g.add_argument("--obstacles", type=float, metavar="DENSITY",
+                   help="obstacle cells: this share of the free cells of "
+                        "the bounding box of S and T grown by the margin, "
+                        "drawn at random (seeded); kept only when GLC or "
+                        "exact A* (n <= 10) solves the instance, or when "
+                        "one proves it infeasible (meta.feasible)")
+    g.add_argument("--obstacle-margin", type=int, metavar="M",
+                   help="cells added around the bounding box (default 2)")
     g.add_argument("-o", "--output", required=True)
     g.set_defaults(func=cmd_generate)
 
@@ -597,6 +627,8 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--robot", choices=["abstract", "bille"],
                     default="abstract",
                     help="bille: draw the two feet and the heading")
+    sh.add_argument("--cost", help="cost model of the HTML player's "
+                    "'cost so far' counter (default unit)")
     add_bille_rules(sh)
     sh.set_defaults(func=cmd_show)
 
@@ -622,7 +654,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--limit", type=int, help="first N instances per set")
     r.add_argument("--tsp", action="store_true",
                    help="also compute the paper's TSP baseline per row")
-    r.add_argument("--tsp-time-limit", type=_tsp_seconds, default=10.0)
+    r.add_argument("--tsp-time-limit", type=_tsp_seconds, default=None,
+                   help="seconds per TSP baseline (default: scaled with "
+                        "n, n²/400 in [2, 60])")
     r.add_argument("--no-bounds", action="store_true")
     add_parallel(r)
     r.add_argument("-o", "--output", required=True,
@@ -634,8 +668,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="small subset, a few minutes")
     rp.add_argument("--limit", type=int,
                     help="instances per set (default: all, or 25 quick)")
-    rp.add_argument("--tsp-time-limit", type=_tsp_seconds, default=10.0,
-                    help="CP-SAT seconds per TSP baseline (gap recorded)")
+    rp.add_argument("--tsp-time-limit", type=_tsp_seconds, default=None,
+                    help="seconds per TSP baseline (default: scaled with "
+                         "n, n²/400 in [2, 60]; status and gap recorded)")
     add_parallel(rp)
     rp.add_argument("-o", "--output", required=True, help="directory")
     rp.set_defaults(func=cmd_reproduce)

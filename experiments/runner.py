@@ -41,7 +41,9 @@ class Job:
     time_limit: float | None = None
     with_bounds: bool = True
     with_tsp: bool = False
-    tsp_time_limit: float = 10.0
+    #: Seconds for the TSP baseline; None: scaled with n
+    #: (:func:`lower_bounds.tsp_paper.scaled_time_limit`).
+    tsp_time_limit: float | None = None
 
     @property
     def key(self) -> str:
@@ -89,7 +91,7 @@ def run_job(job: Job) -> dict[str, Any]:
         row.update(status="error", verified=False, counters=None, cost=None,
                    lower_bound=None, runtime_s=time.perf_counter() - t0,
                    meta={"reason": f"{type(e).__name__}: {e}"})
-        return row
+        return _jsonable(row)
     wall = time.perf_counter() - t0
     verified = False
     counters = None
@@ -107,7 +109,7 @@ def run_job(job: Job) -> dict[str, Any]:
         verified=verified, counters=counters, cost=weighted,
         lower_bound=res.lower_bound, runtime_s=wall,
         runtime_algorithm_s=res.runtime_s,
-        meta=_jsonable(res.meta),
+        meta=res.meta,
     )
     if job.with_bounds:
         row["best_lower_bound"] = _cached(
@@ -118,7 +120,10 @@ def run_job(job: Job) -> dict[str, Any]:
             ("tsp", job.instance.name, job.tsp_time_limit,
              _cells_key(job.instance)),
             lambda: _tsp(job.instance, job.tsp_time_limit)))
-    return row
+    # What is written is what is returned: standard JSON, ``null`` for the
+    # ``inf`` bound of an infeasible instance (MODEL.md: a bound "when one
+    # is known"; the status says why).
+    return _jsonable(row)
 
 
 # Per-process cache: the bound and the baseline depend on the instance (and
@@ -145,12 +150,20 @@ def _lower_bound(inst: Instance, cost: CostModel) -> float:
     return lb.best_lower_bound(inst, cost=cost)
 
 
-def _tsp(inst: Instance, time_limit: float) -> dict[str, Any]:
+def _tsp(inst: Instance, time_limit: float | None) -> dict[str, Any]:
+    """The baseline's value, whether it is proven optimal (``tsp_status``),
+    its relative gap and bound, the limit it had and the time it took."""
     import lower_bounds as lb
+    from lower_bounds.tsp_paper import scaled_time_limit
 
+    if time_limit is None:
+        time_limit = scaled_time_limit(inst.n)
+    t0 = time.perf_counter()
     base = lb.tsp_paper(inst, time_limit=time_limit)
     return {"tsp_paper": base.value, "tsp_status": base.status,
-            "tsp_gap": base.gap}
+            "tsp_gap": base.gap, "tsp_bound": base.bound,
+            "tsp_method": base.method, "tsp_time_limit": time_limit,
+            "tsp_runtime_s": time.perf_counter() - t0}
 
 
 def run_group(jobs: Sequence[Job]) -> list[dict[str, Any]]:
@@ -159,7 +172,13 @@ def run_group(jobs: Sequence[Job]) -> list[dict[str, Any]]:
 
 
 def _jsonable(obj: Any) -> Any:
-    return json.loads(json.dumps(obj, default=str))
+    """Plain JSON data: non-finite floats (an infeasible instance's
+    ``best_lower_bound`` is ``inf``; a solver's ``meta`` may hold ``±inf``
+    or NaN) become ``null``, other objects their ``str``."""
+    from instances.io import json_safe
+
+    return json.loads(json.dumps(json_safe(obj), default=str,
+                                 allow_nan=False))
 
 
 # ------------------------------------------------------------ resume
@@ -212,8 +231,17 @@ def _status(line: str) -> Any:
         return None
 
 
+def row_to_json(row: dict[str, Any]) -> str:
+    """One row as standard JSON (RFC 8259: no ``NaN``/``Infinity``; every
+    non-finite number is written as ``null``)."""
+    from instances.io import json_safe
+
+    return json.dumps(json_safe(row), separators=(",", ":"), default=str,
+                      allow_nan=False)
+
+
 def _append(fh, row: dict[str, Any]) -> None:
-    fh.write(json.dumps(row, separators=(",", ":"), default=str) + "\n")
+    fh.write(row_to_json(row) + "\n")
     fh.flush()
     os.fsync(fh.fileno())
 
@@ -224,7 +252,7 @@ def make_jobs(sets: dict[str, Sequence[Instance]], algorithms: Sequence[str],
               params: dict[str, dict[str, Any]] | None = None,
               seeds: Sequence[int] = (0,), time_limit: float | None = None,
               with_bounds: bool = True, with_tsp: bool = False,
-              tsp_time_limit: float = 10.0) -> list[Job]:
+              tsp_time_limit: float | None = None) -> list[Job]:
     """The cross product, in a deterministic order."""
     jobs = []
     for set_name, insts in sets.items():
