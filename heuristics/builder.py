@@ -12,6 +12,7 @@ import heapq
 from collections import deque
 from collections.abc import Collection, Iterable
 
+from heuristics.grid_kernels import Occupancy
 from instances.geometry import Cell, manhattan, neighbours
 from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
 
@@ -97,6 +98,20 @@ def _unwind(parent: dict[Cell, Cell | None], c: Cell) -> list[Cell]:
     return path
 
 
+_MOVES: dict[Cell, Op] = {}
+
+
+def move_op(c: Cell) -> Op:
+    """The ``move c`` operation, one shared object per cell (a schedule
+    of millions of moves holds pointers, not millions of tuples)."""
+    op = _MOVES.get(c)
+    if op is None:
+        if len(_MOVES) > 1 << 20:
+            _MOVES.clear()
+        op = _MOVES[c] = Op(MOVE, c[0], c[1])
+    return op
+
+
 class Builder:
     """Incrementally builds a schedule from a start state."""
 
@@ -109,6 +124,14 @@ class Builder:
         self.obstacles = frozenset(obstacles)
         self.ops: list[Op] = []
         self.pairs = 0
+        self.occ: Occupancy | None = None
+
+    def mirror(self) -> Occupancy:
+        """A compiled :class:`heuristics.grid_kernels.Occupancy` of the
+        tiles that every later pickup and drop keeps up to date."""
+        if self.occ is None:
+            self.occ = Occupancy(self.tiles)
+        return self.occ
 
     # ------------------------------------------------------------ atoms
     def move(self, c: Cell) -> None:
@@ -124,6 +147,8 @@ class Builder:
         self.tiles.remove(p)
         self.carrying = p
         self.ops.append(Op(PICKUP, p[0], p[1]))
+        if self.occ is not None:
+            self.occ.remove(p)
 
     def dropoff(self, q: Cell) -> None:
         if (self.carrying is None or q in self.tiles or q in self.obstacles
@@ -133,6 +158,22 @@ class Builder:
         self.carrying = None
         self.pairs += 1
         self.ops.append(Op(DROPOFF, q[0], q[1]))
+        if self.occ is not None:
+            self.occ.add(q)
+
+    def emit_walk(self, cells: list[Cell]) -> None:
+        """Append ``move`` to each of ``cells`` (the cells after the
+        robot's) without the per-move checks: for walks that a search
+        over the current tiles has just produced (the verifier still
+        replays them)."""
+        if not cells:
+            return
+        ops = self.ops
+        get = _MOVES.get
+        for c in cells:
+            op = get(c)
+            ops.append(op if op is not None else move_op(c))
+        self.robot = cells[-1]
 
     # ------------------------------------------------------------ walks
     def walk_path(self, path: list[Cell]) -> None:

@@ -70,7 +70,8 @@ from collections.abc import Callable, Iterable
 from heapq import heappop, heappush
 from typing import Any
 
-from heuristics.builder import Builder, PlanError, bfs_distances
+from heuristics.builder import Builder, PlanError, bfs_distances, move_op
+from heuristics.grid_kernels import Occupancy
 from instances.config import lockstep_split, ring_groups
 from instances.cost import CostModel
 from instances.geometry import (
@@ -124,19 +125,23 @@ def _arcs(tiles: set[Cell], p: Cell) -> int:
     return len(ring_groups(tiles, p))
 
 
-def removable(tiles: set[Cell], p: Cell, budget: int = 4096) -> bool:
+def removable(tiles: set[Cell], p: Cell, budget: int = 4096,
+              occ: Occupancy | None = None) -> bool:
     """True only if ``tiles − {p}`` is connected (``tiles`` connected).
 
     A local 3×3 test decides most cases; otherwise lock-step searches run
     from each locally separated neighbour group until all groups meet
     (True) or one is exhausted (False). If the searches exceed ``budget``
-    expansions the answer is a conservative False.
+    expansions the answer is a conservative False. With ``occ`` (a
+    mirror of ``tiles``) the searches run compiled, with the same answer.
     """
     starts = ring_groups(tiles, p)
     if len(starts) == 1:
         return True
     if not starts:
         return False
+    if occ is not None:
+        return bool(occ.lockstep(p, starts, budget))
     return bool(lockstep_split(tiles, p, starts, budget)[0])
 
 
@@ -202,26 +207,21 @@ def _astar(src: Cell, goal: Cell, tiles: set[Cell],
     raise PlanError(f"no walk from {src} to {goal}")
 
 
-_MOVES: dict[Cell, Op] = {}
-
-
-def _move_op(c: Cell) -> Op:
-    op = _MOVES.get(c)
-    if op is None:
-        if len(_MOVES) > 1 << 20:
-            _MOVES.clear()
-        op = _MOVES[c] = Op(MOVE, c[0], c[1])
-    return op
+def _path(b: Builder, src: Cell, goal: Cell, beside: bool) -> list[Cell]:
+    """:func:`_astar` over ``b.tiles``, compiled when ``b`` has a mirror
+    (the same keys and expansion order, hence the same walk)."""
+    occ = b.occ
+    if occ is None:
+        return _astar(src, goal, b.tiles, beside)
+    walk = occ.walk(src, goal, beside)
+    if walk is None:
+        raise PlanError(f"no walk from {src} to {goal}")
+    return [src, *walk]
 
 
 def _emit_path(b: Builder, path: list[Cell]) -> None:
     """Append the moves of a walk (consecutive cells, all tiles)."""
-    ops = b.ops
-    get = _MOVES.get
-    for c in path[1:]:
-        op = get(c)
-        ops.append(op if op is not None else _move_op(c))
-    b.robot = path[-1]
+    b.emit_walk(path[1:])
 
 
 def _straight(a: Cell, c: Cell, tiles: set[Cell]) -> list[Cell] | None:
@@ -247,7 +247,7 @@ def _walk(b: Builder, goal: Cell) -> None:
     if b.robot != goal:
         path = _straight(b.robot, goal, b.tiles)
         if path is None:
-            path = _astar(b.robot, goal, b.tiles, False)
+            path = _path(b, b.robot, goal, False)
         _emit_path(b, path)
 
 
@@ -260,9 +260,9 @@ def _transfer(b: Builder, u: Cell, v: Cell) -> None:
         if off is None:
             raise PlanError(f"robot stranded on {u}")
         b.move(off)
-    _emit_path(b, _astar(b.robot, u, tiles, True))
+    _emit_path(b, _path(b, b.robot, u, True))
     b.pickup(u)
-    _emit_path(b, _astar(b.robot, v, tiles, True))
+    _emit_path(b, _path(b, b.robot, v, True))
     b.dropoff(v)
 
 
@@ -292,7 +292,7 @@ def reverse_ops(start_robot: Cell, ops: Iterable[Op],
     out: list[Op] = []
     for op, rb in zip(reversed(ops), reversed(before), strict=True):
         if op.kind == MOVE:
-            out.append(_move_op(mu(rb)))
+            out.append(move_op(mu(rb)))
         else:
             c = mu((op.x, op.y))
             kind = DROPOFF if op.kind == PICKUP else PICKUP
@@ -395,7 +395,7 @@ def _shift_down(b: Builder, K: set[Cell], d: int, beta: int,
             if yb - 1 < beta or (x, yb - 1) in tiles:
                 raise NotTwoScaled(f"no landing cell below {(x, yb)}")
             top = (x, yt)
-            if not removable(tiles, top):
+            if not removable(tiles, top, occ=b.occ):
                 raise NotTwoScaled(f"run top {top} is a cut tile")
             _walk(b, (x, yt - 1))
             b.pickup(top)
@@ -492,7 +492,7 @@ class _Growth:
             # Nearest removable tile first (a few), else the farthest.
             order = sorted(dist, key=lambda c: (dist[c], -c[1], c[0]))
             for c in order[1:65]:
-                if removable(tiles, c, 256):
+                if removable(tiles, c, 256, self.b.occ):
                     u = c
                     break
             if u is None:
@@ -595,7 +595,7 @@ class _Growth:
             return False
         for y in reversed(ys[-2:]):
             u = (x, y)
-            if removable(self.tiles, u, 256):
+            if removable(self.tiles, u, 256, self.b.occ):
                 self._do(u, v)
                 return True
         return False
@@ -635,7 +635,7 @@ class _Growth:
         while order:
             c = order.pop()
             if c in tiles and c not in H:
-                if removable(tiles, c, 256):
+                if removable(tiles, c, 256, self.b.occ):
                     u = c
                 break
         if u is None:
@@ -704,7 +704,7 @@ class _Growth:
         skips a move, so the cache can never cause an illegal step."""
         if self.cutc.get(u) == self.epoch:
             return False
-        if removable(self.tiles, u, self.budget):
+        if removable(self.tiles, u, self.budget, self.b.occ):
             return True
         self.cutc[u] = self.epoch
         return False
@@ -777,8 +777,8 @@ class _Growth:
                 for c in self._stands(x):
                     mv = self._local_at(c)
                     if mv is not None:
-                        path = _straight(r, c, tiles) or _astar(
-                            r, c, tiles, False)
+                        path = _straight(r, c, tiles) or _path(
+                            b, r, c, False)
                         self._exec_local(path, *mv)
                         return True
                 stuck[x] = key
@@ -996,7 +996,7 @@ class _Phase2:
         if all(q in tiles for q in path):
             return path
         self.info["astar_walks"] = self.info.get("astar_walks", 0) + 1
-        return _astar(a, c, tiles, False)
+        return _path(self.b, a, c, False)
 
     def _apply(self, p: Cell, q: Cell) -> None:
         self.clock.check()
@@ -1207,6 +1207,7 @@ def _plan_frame(S: set[Cell], T: set[Cell], r0: Cell, *, overlap: bool,
         mu = lambda c: (c[0], -c[1])  # noqa: E731
     info["beta"] = beta
     b = Builder(S, r0)
+    b.mirror()  # compiled removability tests and walks
     info_a: dict[str, Any] = {}
     path_a = _phase1(b, beta, strategy, exact, clock, info_a)
     i1 = len(b.ops)
@@ -1214,6 +1215,7 @@ def _plan_frame(S: set[Cell], T: set[Cell], r0: Cell, *, overlap: bool,
     mt = {mu(c) for c in T}
     rt = min(mt, key=_yx)
     bb = Builder(mt, rt)
+    bb.mirror()
     info_b: dict[str, Any] = {}
     path_b = _phase1(bb, mu((0, beta))[1], strategy, exact, clock, info_b)
     ht = {mu(c) for c in bb.tiles}

@@ -115,6 +115,16 @@ def _pairs_min_d(ls: list[Cell], gs: list[Cell]) -> list[tuple[Cell, Cell]]:
     return out
 
 
+def _nearest_dist(ra: np.ndarray, ga: np.ndarray) -> np.ndarray:
+    """Manhattan distance from each row of ``ra`` to the nearest of
+    ``ga`` (numpy broadcast when small, a KD-tree otherwise)."""
+    if len(ra) * len(ga) <= _BROADCAST_MAX:
+        return np.abs(ra[:, None, :] - ga[None, :, :]).sum(axis=2).min(
+            axis=1)
+    d, _ = cKDTree(ga).query(ra, k=1, p=1)
+    return d
+
+
 class GLCPlanner:
     """GLC as a stepper over a :class:`Builder` (used by MWPMexpand's
     fallback and by RRT*'s steering).
@@ -154,9 +164,9 @@ class GLCPlanner:
         self.rest: CellArray | None = None
         if removal not in ("oracle", "tarjan"):
             raise ValueError("removal must be 'oracle' or 'tarjan'")
-        self.oracle = (RemovableOracle(b.tiles) if removal == "oracle"
-                       else None)
-        self.occ = Occupancy(b.tiles)  # compiled carry-cost tie-break
+        self.occ = Occupancy(b.tiles)  # compiled walks, carry costs, cuts
+        self.oracle = (RemovableOracle(b.tiles, occ=self.occ)
+                       if removal == "oracle" else None)
 
     # ------------------------------------------------------------ state
     def done(self) -> bool:
@@ -180,6 +190,12 @@ class GLCPlanner:
                   if nb in self.target and nb not in b.tiles}
         self.rest = CellArray(sorted(b.tiles - self.K, key=yx),
                               len(b.tiles))
+        # dd[i]: Manhattan distance from rest's i-th cell to the nearest
+        # cell of N, kept exact under the changes of each step.
+        self.dd = np.full(len(self.rest.arr), np.inf)
+        if len(self.rest) and self.N:
+            self.dd[:len(self.rest)] = _nearest_dist(
+                self.rest.view(), np.asarray(sorted(self.N), dtype=np.int64))
 
     # ------------------------------------------------------------ steps
     def step(self) -> bool:
@@ -253,37 +269,43 @@ class GLCPlanner:
         gs = sorted(self.N, key=yx)
         ga = np.asarray(gs, dtype=np.int64)
         ra = rest.view()
-        if len(ra) * len(ga) <= _BROADCAST_MAX:
-            d = np.abs(ra[:, None, :] - ga[None, :, :]).sum(axis=2).min(
-                axis=1)
+        d = self.dd[:len(rest)]
+        if self.oracle is not None:
+            ts, level = self._removable_nearest(ra, d)
         else:
-            d, _ = cKDTree(ga).query(ra, k=1, p=1)
-        order = np.argsort(d, kind="stable")
-        is_rem = self._removal_test()
-        level = None
-        ts: list[Cell] = []
-        for idx in order.tolist():
-            if level is not None and d[idx] > level:
-                break
-            t = rest.cell(idx)
-            if is_rem(t):
-                level = d[idx]
-                ts.append(t)
+            order = np.argsort(d, kind="stable")
+            is_rem = self._removal_test()
+            level = None
+            ts = []
+            for idx in order.tolist():
+                if level is not None and d[idx] > level:
+                    break
+                t = rest.cell(idx)
+                if is_rem(t):
+                    level = d[idx]
+                    ts.append(t)
         if not ts:
             raise Stuck("no_removable_tile", "every tile outside K is cut")
-        pairs = []
-        for t in ts:
-            dt = np.abs(ga - np.asarray(t)).sum(axis=1)
-            pairs.extend((t, gs[j]) for j in np.nonzero(dt == level)[0])
+        # The pairs at distance `level` in (y, x) order of g, then t; only
+        # the first carry_candidates of them are looked at.
+        ts.sort(key=yx)
+        ta = np.asarray(ts, dtype=np.int64)
+        hit = np.abs(ga[:, None, :] - ta[None, :, :]).sum(axis=2) == level
+        jj, ii = np.nonzero(hit)
+        pairs = [(ts[i], gs[j]) for j, i in
+                 zip(jj[:self.kc].tolist(), ii[:self.kc].tolist(),
+                     strict=True)]
         t, g = self._choose(pairs)
         self._transfer(t, g)
-        rest.remove(t)
+        self._rest_remove(t)
         self.transfers += 1
         # K grows by g and every overlap component that g now touches.
         target = self.target
         tiles = b.tiles
+        N = self.N
         K.add(g)
-        self.N.discard(g)
+        N.discard(g)
+        added = []
         queue = deque([g])
         while queue:
             c = queue.popleft()
@@ -292,10 +314,55 @@ class GLCPlanner:
                     if nb in tiles:
                         if nb not in K:
                             K.add(nb)
-                            rest.remove(nb)
+                            self._rest_remove(nb)
                             queue.append(nb)
-                    else:
-                        self.N.add(nb)
+                    elif nb not in N:
+                        N.add(nb)
+                        added.append(nb)
+        self._update_dd(g, added)
+
+    def _rest_remove(self, c: Cell) -> None:
+        rest = self.rest
+        self.dd[rest.pos[c]] = self.dd[rest.size - 1]
+        rest.remove(c)
+
+    def _update_dd(self, gone: Cell, added: list[Cell]) -> None:
+        """Keep ``dd`` exact after N lost ``gone`` and gained ``added``:
+        a distance can grow only where ``gone`` was a nearest cell (those
+        are recomputed against all of N), and shrinks to the new cells."""
+        m = len(self.rest)
+        if not m:
+            return
+        ra = self.rest.view()
+        d = self.dd[:m]
+        aff = np.nonzero(d == np.abs(ra - np.asarray(gone)).sum(axis=1))[0]
+        if added:
+            np.minimum(d, _nearest_dist(ra, np.asarray(added,
+                                                       dtype=np.int64)),
+                       out=d)
+        if aff.size:
+            if self.N:
+                na = np.asarray(sorted(self.N), dtype=np.int64)
+                d[aff] = _nearest_dist(ra[aff], na)
+            else:
+                d[aff] = np.inf
+
+    def _removable_nearest(self, ra: np.ndarray, d: np.ndarray
+                           ) -> tuple[list[Cell], float | None]:
+        """The removable tiles of ``ra`` at the smallest distance ``d``,
+        and that distance: the tiles the scan of the Tarjan path
+        collects, from one compiled articulation pass (vectorised)."""
+        occ = self.occ
+        assert self.oracle is not None
+        self.oracle.stats["tarjan"] += 1
+        cut = occ.cut_mask()
+        rem = np.nonzero(cut[ra[:, 0] - occ.x0, ra[:, 1] - occ.y0] == 0)[0]
+        if not rem.size:
+            return [], None
+        dr = d[rem]
+        level = dr.min()
+        ts = [(int(x), int(y)) for x, y in ra[rem[dr == level]].tolist()]
+        return ts, level
 
     def _transfer(self, t: Cell, g: Cell) -> None:
         transfer(self.b, t, g, self.oracle, self.occ)

@@ -2,7 +2,8 @@
 
 :class:`Occupancy` mirrors a tile set as a 2-D array over a bounding box
 that grows on demand; :meth:`Occupancy.carry_len` equals
-:func:`heuristics.local.carry_len` (a compiled breadth-first search) and
+:func:`heuristics.local.carry_len` (the same A*, compiled),
+:meth:`Occupancy.cut_mask` is a compiled articulation-point pass and
 :meth:`Occupancy.walk` is the walk of :func:`heuristics.local.walk_next_to`
 (the same A*, compiled); both are tested against those references on
 random shapes. They make GLC and MWPMexpand affordable on thousands of
@@ -21,58 +22,74 @@ from instances.jit import njit
 
 
 @njit(cache=True)
-def _carry_bfs(occ: np.ndarray, tx: int, ty: int, gx: int, gy: int,
-               limit: int, dist: np.ndarray, queue: np.ndarray) -> int:
-    """BFS on ``occ`` without cell (tx, ty) from its tile neighbours to a
-    tile neighbour of (gx, gy); −1 when none is within ``limit`` (< 0: no
-    limit). ``dist`` (all −1 on entry and on exit) and ``queue`` are
-    scratch arrays of ``occ``'s size."""
+def _carry_astar(occ: np.ndarray, tx: int, ty: int, gx: int, gy: int,
+                 limit: int, best: np.ndarray, touched: np.ndarray) -> int:
+    """Walking distance on ``occ`` without cell (tx, ty) from its tile
+    neighbours to a tile neighbour of (gx, gy); −1 when none is within
+    ``limit`` (< 0: no limit). The A* of
+    :func:`heuristics.local.carry_len` (heuristic ``max(d(·, g) − 1, 0)``,
+    consistent, so the first goal popped is at the shortest distance and
+    a popped ``f > limit`` proves there is none within ``limit``); on open
+    shapes it expands about the cells along the walk, not a whole disc
+    as a BFS does. ``best`` (all −1 on entry and on exit) and
+    ``touched`` are scratch arrays of ``occ``'s size."""
     W, H = occ.shape
     dxs = (1, 0, -1, 0)
     dys = (0, 1, 0, -1)
-    head = 0
-    tail = 0
+    nt = 0
+    heap = [(0, 0, 0, 0)]
+    heap.pop()
     for k in range(4):
         x = tx + dxs[k]
         y = ty + dys[k]
-        if 0 <= x < W and 0 <= y < H and occ[x, y] and dist[x, y] < 0:
-            dist[x, y] = 0
-            queue[tail] = x * H + y
-            tail += 1
+        if 0 <= x < W and 0 <= y < H and occ[x, y] and best[x, y] < 0:
+            best[x, y] = 0
+            touched[nt] = x * H + y
+            nt += 1
+            h = abs(x - gx) + abs(y - gy) - 1
+            heapq.heappush(heap, (h if h > 0 else 0, 0, x, y))
     found = -1
-    while head < tail:
-        v = queue[head]
-        head += 1
-        x = v // H
-        y = v % H
-        d = dist[x, y]
-        if limit >= 0 and d > limit:
+    while len(heap) > 0:
+        f, ng, x, y = heapq.heappop(heap)
+        g = -ng
+        if g > best[x, y]:
+            continue
+        if limit >= 0 and f > limit:
             break
         if abs(x - gx) + abs(y - gy) == 1:
-            found = d
+            found = g
             break
+        g1 = g + 1
         for k in range(4):
             nx = x + dxs[k]
             ny = y + dys[k]
-            if (0 <= nx < W and 0 <= ny < H and occ[nx, ny]
-                    and dist[nx, ny] < 0 and not (nx == tx and ny == ty)):
-                dist[nx, ny] = d + 1
-                queue[tail] = nx * H + ny
-                tail += 1
-    for i in range(tail):  # reset the scratch array
-        v = queue[i]
-        dist[v // H, v % H] = -1
+            if (not (0 <= nx < W and 0 <= ny < H) or not occ[nx, ny]
+                    or (nx == tx and ny == ty)):
+                continue
+            old = best[nx, ny]
+            if old < 0 or g1 < old:
+                if old < 0:
+                    touched[nt] = nx * H + ny
+                    nt += 1
+                best[nx, ny] = g1
+                h = abs(nx - gx) + abs(ny - gy) - 1
+                heapq.heappush(heap, (g1 + (h if h > 0 else 0), -g1, nx, ny))
+    for i in range(nt):
+        v = touched[i]
+        best[v // H, v % H] = -1
     return found
 
 
 @njit(cache=True)
 def _walk_astar(occ: np.ndarray, rx: int, ry: int, cx: int, cy: int,
-                best: np.ndarray, parent: np.ndarray, touched: np.ndarray
-                ) -> np.ndarray:
+                best: np.ndarray, parent: np.ndarray, touched: np.ndarray,
+                off: int = 1) -> np.ndarray:
     """:func:`heuristics.local.walk_next_to`'s A* (same keys, same order,
-    hence the same walk) from (rx, ry) to a tile next to (cx, cy): the
-    cells after the start, encoded ``x·H + y``; ``[-1]`` when there is no
-    walk. ``best`` (all −1), ``parent`` and ``touched`` are scratch."""
+    hence the same walk) from (rx, ry) to a tile next to (cx, cy) (to
+    (cx, cy) itself with ``off = 0``): the cells after the start, encoded
+    ``x·H + y``; ``[-1]`` when there is no walk. Heuristic
+    ``max(d(·, c) − off, 0)``. ``best`` (all −1), ``parent`` and
+    ``touched`` are scratch."""
     W, H = occ.shape
     dxs = (1, 0, -1, 0)
     dys = (0, 1, 0, -1)
@@ -81,7 +98,7 @@ def _walk_astar(occ: np.ndarray, rx: int, ry: int, cx: int, cy: int,
     parent[rx, ry] = -1
     touched[nt] = rx * H + ry
     nt += 1
-    hr = abs(rx - cx) + abs(ry - cy) - 1
+    hr = abs(rx - cx) + abs(ry - cy) - off
     heap = [(hr if hr > 0 else 0, 0, rx, ry)]
     end = -1
     while len(heap) > 0:
@@ -89,7 +106,7 @@ def _walk_astar(occ: np.ndarray, rx: int, ry: int, cx: int, cy: int,
         g = -ng
         if g > best[x, y]:
             continue
-        if abs(x - cx) + abs(y - cy) == 1:
+        if abs(x - cx) + abs(y - cy) == off:
             end = x * H + y
             break
         g1 = g + 1
@@ -105,7 +122,7 @@ def _walk_astar(occ: np.ndarray, rx: int, ry: int, cx: int, cy: int,
                     nt += 1
                 best[nx, ny] = g1
                 parent[nx, ny] = x * H + y
-                h = abs(nx - cx) + abs(ny - cy) - 1
+                h = abs(nx - cx) + abs(ny - cy) - off
                 heapq.heappush(heap, (g1 + (h if h > 0 else 0), -g1, nx, ny))
     if end < 0:
         out = np.full(1, -1, dtype=np.int64)
@@ -126,8 +143,173 @@ def _walk_astar(occ: np.ndarray, rx: int, ry: int, cx: int, cy: int,
     return out
 
 
+@njit(cache=True)
+def _cut_mask(occ: np.ndarray, sx: int, sy: int, disc: np.ndarray,
+              low: np.ndarray, stack: np.ndarray, visited: np.ndarray,
+              cut: np.ndarray) -> int:
+    """Articulation points of the tiles of ``occ`` connected to tile
+    (sx, sy) (iterative Hopcroft–Tarjan, O(n)): sets ``cut[x, y] = 1`` on
+    every cut tile and returns the number of tiles reached. ``disc`` (all
+    −1 on entry and on exit), ``low``, ``stack`` (2 × cells) and
+    ``visited`` are scratch; ``cut`` is all 0 on entry."""
+    W, H = occ.shape
+    dxs = (1, 0, -1, 0)
+    dys = (0, 1, 0, -1)
+    root = sx * H + sy
+    disc[sx, sy] = 0
+    low[sx, sy] = 0
+    t = 1
+    sp = 0
+    stack[0] = root
+    stack[1] = 0
+    sp = 1
+    visited[0] = root
+    nv = 1
+    root_children = 0
+    while sp > 0:
+        v = stack[2 * (sp - 1)]
+        k = stack[2 * (sp - 1) + 1]
+        x = v // H
+        y = v % H
+        par = stack[2 * (sp - 2)] if sp >= 2 else -1
+        pushed = False
+        while k < 4:
+            nx = x + dxs[k]
+            ny = y + dys[k]
+            k += 1
+            if not (0 <= nx < W and 0 <= ny < H) or not occ[nx, ny]:
+                continue
+            w = nx * H + ny
+            if w == par:
+                continue
+            d = disc[nx, ny]
+            if d >= 0:
+                if d < low[x, y]:
+                    low[x, y] = d
+                continue
+            stack[2 * (sp - 1) + 1] = k
+            disc[nx, ny] = t
+            low[nx, ny] = t
+            t += 1
+            stack[2 * sp] = w
+            stack[2 * sp + 1] = 0
+            sp += 1
+            visited[nv] = w
+            nv += 1
+            pushed = True
+            break
+        if pushed:
+            continue
+        sp -= 1
+        if sp >= 1:
+            px = par // H
+            py = par % H
+            if low[x, y] < low[px, py]:
+                low[px, py] = low[x, y]
+            if sp == 1:
+                root_children += 1
+            elif low[x, y] >= disc[px, py]:
+                cut[px, py] = 1
+    if root_children >= 2:
+        cut[sx, sy] = 1
+    for i in range(nv):
+        v = visited[i]
+        disc[v // H, v % H] = -1
+    return nv
+
+
+@njit(cache=True)
+def _lockstep(occ: np.ndarray, px: int, py: int, starts: np.ndarray,
+              budget: int, own: np.ndarray) -> int:
+    """:func:`instances.config.lockstep_split` on ``occ`` (the same
+    searches in the same order, the same ``work`` count, hence the same
+    verdict under the same budget): 1 (``p`` removable), 0 (cut), −1
+    (budget exceeded). ``starts`` is a ``(k, 2)`` array of box indices;
+    ``own`` (all −1 on entry and on exit) is scratch."""
+    W, H = occ.shape
+    k = starts.shape[0]
+    if k <= 1:
+        return 1
+    dxs = (1, 0, -1, 0)
+    dys = (0, 1, 0, -1)
+    cap = 4 * budget + 8
+    if cap > W * H:
+        cap = W * H
+    fr = np.empty((k, cap), dtype=np.int64)
+    head = np.zeros(k, dtype=np.int64)
+    tail = np.ones(k, dtype=np.int64)
+    root = np.arange(k)
+    live = np.ones(k, dtype=np.int64)
+    for j in range(k):
+        x = starts[j, 0]
+        y = starts[j, 1]
+        own[x, y] = j
+        fr[j, 0] = x * H + y
+    P = k  # p's mark: never entered
+    own[px, py] = P
+    classes = k
+    res = 2
+    work = 0
+    while res == 2:
+        for j in range(k):
+            if head[j] == tail[j]:
+                continue
+            v = fr[j, head[j]]
+            head[j] += 1
+            work += 1
+            if work > budget:
+                res = -1
+                break
+            cx = v // H
+            cy = v % H
+            for q in range(4):
+                nx = cx + dxs[q]
+                ny = cy + dys[q]
+                if not (0 <= nx < W and 0 <= ny < H) or not occ[nx, ny]:
+                    continue
+                o = own[nx, ny]
+                if o < 0:
+                    own[nx, ny] = j
+                    fr[j, tail[j]] = nx * H + ny
+                    tail[j] += 1
+                elif o != P:
+                    a = o
+                    while root[a] != a:
+                        a = root[a]
+                    b = j
+                    while root[b] != b:
+                        b = root[b]
+                    if a != b:
+                        root[a] = b
+                        live[b] += live[a]
+                        classes -= 1
+                        if classes == 1:
+                            res = 1
+                            break
+            if res != 2:
+                break
+            if head[j] == tail[j]:
+                b = j
+                while root[b] != b:
+                    b = root[b]
+                live[b] -= 1
+                if live[b] == 0:
+                    res = 0
+                    break
+    for j in range(k):
+        for i in range(tail[j]):
+            v = fr[j, i]
+            own[v // H, v % H] = -1
+    own[px, py] = -1
+    return res
+
+
 class Occupancy:
-    """A tile set as a ``uint8`` array over a box that grows on demand."""
+    """A tile set as a ``uint8`` array over a box that grows on demand.
+
+    ``version`` counts the changes (:meth:`add`, :meth:`remove`);
+    :meth:`cut_mask` is cached per version.
+    """
 
     def __init__(self, cells: Iterable[Cell], margin: int = 2):
         cells = list(cells)
@@ -137,6 +319,11 @@ class Occupancy:
         self._alloc(min(xs), min(ys), max(xs), max(ys))
         for c in cells:
             self.occ[c[0] - self.x0, c[1] - self.y0] = 1
+        self.n = int(self.occ.sum())
+        self._anchor: Cell | None = cells[0] if cells else None
+        self.version = 0
+        self._cut: np.ndarray | None = None
+        self._cut_version = -1
 
     def _alloc(self, x0: int, y0: int, x1: int, y1: int) -> None:
         m = self.margin
@@ -146,6 +333,8 @@ class Occupancy:
         self.dist = np.full((w, h), -1, dtype=np.int64)
         self.queue = np.empty(w * h, dtype=np.int64)
         self.parent = np.empty((w, h), dtype=np.int64)
+        self._stack: np.ndarray | None = None
+        self._cut = None
 
     def _fit(self, c: Cell) -> None:
         x, y = c[0] - self.x0, c[1] - self.y0
@@ -163,9 +352,58 @@ class Occupancy:
     def add(self, c: Cell) -> None:
         self._fit(c)
         self.occ[c[0] - self.x0, c[1] - self.y0] = 1
+        self.n += 1
+        self.version += 1
+        self._anchor = c
 
     def remove(self, c: Cell) -> None:
         self.occ[c[0] - self.x0, c[1] - self.y0] = 0
+        self.n -= 1
+        self.version += 1
+
+    def cut_mask(self) -> np.ndarray:
+        """``uint8`` array over the box (index ``(x − x0, y − y0)``): 1 on
+        the cut tiles (articulation points) of the mirrored tiles, which
+        must be connected; the same set as
+        :func:`heuristics.local.cut_tiles`, compiled (cached until the
+        next change; do not modify the returned array)."""
+        if self._cut is not None and self._cut_version == self.version:
+            return self._cut
+        cut = np.zeros(self.occ.shape, dtype=np.uint8)
+        if self.n > 2:
+            a = self._anchor
+            if a is None or not self.occ[a[0] - self.x0, a[1] - self.y0]:
+                i = int(np.argmax(self.occ))
+                a = (i // self.occ.shape[1] + self.x0,
+                     i % self.occ.shape[1] + self.y0)
+                self._anchor = a
+            if self._stack is None or len(self._stack) < 2 * self.n + 2:
+                self._stack = np.empty(2 * self.n + 64, dtype=np.int64)
+            _cut_mask(self.occ, a[0] - self.x0, a[1] - self.y0, self.dist,
+                      self.parent, self._stack, self.queue, cut)
+        self._cut = cut
+        self._cut_version = self.version
+        return cut
+
+    def cut_tiles(self) -> set[Cell]:
+        """The cut tiles of :meth:`cut_mask` as a set of cells."""
+        xs, ys = np.nonzero(self.cut_mask())
+        return {(x + self.x0, y + self.y0)
+                for x, y in zip(xs.tolist(), ys.tolist(), strict=True)}
+
+    def is_cut(self, c: Cell) -> bool:
+        """Is ``c`` (a mirrored tile) a cut tile?"""
+        return bool(self.cut_mask()[c[0] - self.x0, c[1] - self.y0])
+
+    def lockstep(self, p: Cell, starts: list[Cell], budget: int
+                 ) -> bool | None:
+        """``lockstep_split(tiles, p, starts, budget)[0]``, compiled."""
+        x0, y0 = self.x0, self.y0
+        sa = np.array([(c[0] - x0, c[1] - y0) for c in starts],
+                      dtype=np.int64).reshape(-1, 2)
+        r = _lockstep(self.occ, p[0] - x0, p[1] - y0, sa, budget,
+                      self.dist)
+        return None if r < 0 else r == 1
 
     def carry_len(self, t: Cell, g: Cell, limit: int | None = None
                   ) -> int | None:
@@ -174,19 +412,21 @@ class Occupancy:
             return None
         self._fit(g)
         self._fit(t)
-        d = _carry_bfs(self.occ, t[0] - self.x0, t[1] - self.y0,
-                       g[0] - self.x0, g[1] - self.y0,
-                       -1 if limit is None else limit, self.dist,
-                       self.queue)
+        d = _carry_astar(self.occ, t[0] - self.x0, t[1] - self.y0,
+                         g[0] - self.x0, g[1] - self.y0,
+                         -1 if limit is None else limit, self.dist,
+                         self.queue)
         return None if d < 0 else int(d)
 
-    def walk(self, r: Cell, c: Cell) -> list[Cell] | None:
+    def walk(self, r: Cell, c: Cell, beside: bool = True
+             ) -> list[Cell] | None:
         """The walk of :func:`heuristics.local.walk_next_to` from ``r`` to
-        a tile next to ``c`` (cells after ``r``), or None."""
+        a tile next to ``c`` (onto the tile ``c`` when not ``beside``;
+        cells after ``r``), or None."""
         self._fit(c)
         out = _walk_astar(self.occ, r[0] - self.x0, r[1] - self.y0,
                           c[0] - self.x0, c[1] - self.y0, self.dist,
-                          self.parent, self.queue)
+                          self.parent, self.queue, 1 if beside else 0)
         if len(out) and out[0] < 0:
             return None
         H = self.occ.shape[1]

@@ -384,8 +384,7 @@ def walk_next_to(b: Builder, c: Cell, occ: Occupancy | None = None
         walk = occ.walk(r, c)
         if walk is None:
             raise PlanError(f"no walk from {r} to a tile next to {c}")
-        for cell in walk:
-            b.move(cell)
+        b.emit_walk(walk)
         return
     parent: dict[Cell, Cell | None] = {r: None}
     best = {r: 0}
@@ -475,11 +474,19 @@ class RemovableOracle:
     ``tiles`` is the planner's live tile set; call :meth:`new_step` before
     the queries of a step and :meth:`picked`/:meth:`dropped` after every
     pickup and drop.
+
+    With ``occ`` (a :class:`heuristics.grid_kernels.Occupancy` mirror of
+    ``tiles`` that the planner keeps up to date) steps 2–4 are replaced by
+    one compiled articulation pass per step (:meth:`Occupancy.cut_mask`,
+    O(n) at tens of nanoseconds a tile, cheaper than the interpreted
+    lock-step searches it replaces); the answers are the same.
     """
 
     def __init__(self, tiles: set[Cell], cache_size: int = 256,
-                 cache_cells: int | None = None):
+                 cache_cells: int | None = None,
+                 occ: Occupancy | None = None):
         self.tiles = tiles
+        self.occ = occ
         self.cache_size = cache_size
         self.cache_cells = (cache_cells if cache_cells is not None
                             else 32 * len(tiles) + 4096)
@@ -487,6 +494,7 @@ class RemovableOracle:
         self._cut: set[Cell] | None = None
         self.work = 0
         self.stats = {"ring": 0, "witness": 0, "lockstep": 0, "tarjan": 0}
+        self._cut_version = -1
 
     def new_step(self) -> None:
         self._cut = None
@@ -503,6 +511,11 @@ class RemovableOracle:
         if len(reps) <= 1:
             self.stats["ring"] += 1
             return True
+        if self.occ is not None:
+            if self._cut_version != self.occ.version:
+                self.stats["tarjan"] += 1
+                self._cut_version = self.occ.version
+            return not self.occ.is_cut(t)
         w = self.wit.pop(t, None)
         if w is not None:  # hit: move to the back (least recently used out)
             self.wit[t] = w
@@ -537,6 +550,8 @@ class RemovableOracle:
     def picked(self, p: Cell) -> None:
         """Call after a pickup at ``p`` (``p`` already left ``tiles``)."""
         self._cut = None
+        if not self.wit:
+            return
         n = len(self.tiles)
         dead = []
         for v, w in self.wit.items():
@@ -554,6 +569,8 @@ class RemovableOracle:
     def dropped(self, g: Cell) -> None:
         """Call after a drop at ``g`` (``g`` already in ``tiles``)."""
         self._cut = None
+        if not self.wit:
+            return
         tiles = self.tiles
         x, y = g
         nbs = [c for c in ((x + 1, y), (x, y + 1), (x - 1, y), (x, y - 1))

@@ -69,3 +69,57 @@ def test_compiled_walk_is_the_same_walk() -> None:
         assert b.ops == a.ops
         walks += len(a.ops) > 0
     assert walks > 150
+
+
+def test_cut_mask_equals_networkx_articulation_points() -> None:
+    """The compiled articulation pass equals networkx's, also after the
+    mirror follows pickups and drops (the anchor tile may leave)."""
+    import networkx as nx
+
+    rng = random.Random(11)
+    cuts = 0
+    for trial in range(120):
+        tiles = set(random_polyomino(rng.randint(1, 70), rng))
+        occ = Occupancy(tiles, margin=trial % 3)
+        for _ in range(4):
+            g = nx.Graph()
+            g.add_nodes_from(tiles)
+            g.add_edges_from((c, nb) for c in tiles for nb in neighbours(c)
+                             if nb in tiles)
+            truth = set(nx.articulation_points(g)) if len(tiles) > 2 \
+                else set()
+            assert occ.cut_tiles() == truth, trial
+            assert all(occ.is_cut(c) == (c in truth) for c in tiles)
+            cuts += len(truth)
+            # a legal transfer: lift a non-cut tile, drop it on the border
+            movable = sorted(tiles - truth)
+            if len(tiles) < 2 or not movable:
+                break
+            t = rng.choice(movable)
+            tiles.discard(t)
+            occ.remove(t)
+            g2 = sorted({nb for c in tiles for nb in neighbours(c)} - tiles
+                        - {t})
+            d = rng.choice(g2)
+            tiles.add(d)
+            occ.add(d)
+    assert cuts > 500
+
+
+def test_compiled_lockstep_equals_lockstep_split() -> None:
+    """Same verdict as instances.config.lockstep_split under every budget
+    (so CH2C's conservative "no" on a spent budget is unchanged)."""
+    from instances.config import lockstep_split, ring_groups
+
+    rng = random.Random(12)
+    seen = {True: 0, False: 0, None: 0}
+    for trial in range(150):
+        tiles = set(random_polyomino(rng.randint(3, 80), rng))
+        occ = Occupancy(tiles, margin=trial % 3)
+        for p in rng.sample(sorted(tiles), min(12, len(tiles))):
+            starts = ring_groups(tiles, p)
+            for budget in (1, 3, 12, 40, 4096):
+                ref = lockstep_split(tiles, p, starts, budget)[0]
+                assert occ.lockstep(p, starts, budget) == ref, (trial, p)
+                seen[ref] += 1
+    assert min(seen.values()) > 50, seen
