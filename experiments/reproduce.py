@@ -165,31 +165,36 @@ def u_shape_instance(width: int = 7, height: int = 4, stem: int = 2
 
 def strategy_study(sets: dict[str, list[Instance]], path: Path
                    ) -> dict[str, Any]:
-    """CH2C Phase-I counters for both free-component strategies."""
+    """CH2C Phase-I counters for both free-component strategies under
+    both sweeps (``alternate``: shifts alternate direction; ``same``: the
+    seed's fixed direction, where the seed finds all-at-once dearer)."""
     from solvers.registry import solve
 
     plt = _plt()
     u = u_shape_instance()
+    combos = [(strat, sweep) for sweep in ("alternate", "same")
+              for strat in ("one_by_one", "all_at_once")]
     per = {}
-    for strat in ("one_by_one", "all_at_once"):
-        r = solve(u, "ch2c", strategy=strat)
-        per[strat] = (r.meta.get("phases", {}).get("I", {})
-                      if r.counters else {})
+    for strat, sweep in combos:
+        r = solve(u, "ch2c", strategy=strat, sweep=sweep)
+        per[f"{strat}, {sweep} sweep"] = (
+            r.meta.get("phases", {}).get("I", {}) if r.counters else {})
     sample = [i for name in ("boxy", "snakey") if name in sets
               for i in sets[name][:50]]
-    diffs = []
+    diffs: dict[str, list[float]] = {"alternate": [], "same": []}
     for inst in sample:
-        a = solve(inst, "ch2c", strategy="one_by_one")
-        b = solve(inst, "ch2c", strategy="all_at_once")
-        if a.cost is not None and b.cost is not None:
-            diffs.append(b.cost - a.cost)
+        for sweep, d in diffs.items():
+            a = solve(inst, "ch2c", strategy="one_by_one", sweep=sweep)
+            b = solve(inst, "ch2c", strategy="all_at_once", sweep=sweep)
+            if a.cost is not None and b.cost is not None:
+                d.append(b.cost - a.cost)
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     kinds = ("move_empty", "move_loaded", "pickup", "dropoff")
-    width = 0.38
-    for j, strat in enumerate(("one_by_one", "all_at_once")):
-        vals = [per[strat].get(k, 0) for k in kinds]
-        ax.bar([i + (j - 0.5) * width for i in range(len(kinds))], vals,
-               width, label=strat.replace("_", " "))
+    width = 0.2
+    for j, label in enumerate(per):
+        vals = [per[label].get(k, 0) for k in kinds]
+        ax.bar([i + (j - 1.5) * width for i in range(len(kinds))], vals,
+               width, label=label.replace("_", " "))
     ax.set_xticks(range(len(kinds)), kinds)
     ax.set_ylabel("Phase-I operations (U-shaped start)")
     ax.set_title("CH2C histogram creation: free-component strategies")
@@ -406,12 +411,13 @@ def _summary(rows, fits, pair_fits, strat, bis, ratios, cm, quick) -> str:
         lines.append(f"| {strat_name} | {c.get('move_empty', '–')} | "
                      f"{c.get('move_loaded', '–')} | {c.get('pickup', '–')}"
                      f" | {c.get('dropoff', '–')} |")
-    d = strat["sample_cost_diff"]
-    if d:
-        lines.append("")
-        lines.append(f"On {len(d)} Boxy/Snakey instances, all-at-once − "
-                     f"one-by-one total cost: mean {statistics.fmean(d):.1f}"
-                     f", min {min(d):g}, max {max(d):g}.")
+    for sweep, d in strat["sample_cost_diff"].items():
+        if d:
+            lines.append("")
+            lines.append(f"On {len(d)} Boxy/Snakey instances ({sweep} "
+                         f"sweep), all-at-once − one-by-one total cost: "
+                         f"mean {statistics.fmean(d):.1f}, min {min(d):g}, "
+                         f"max {max(d):g}.")
     a, b, r2 = bis["fit"]
     lines += ["", "## Horizontal vs vertical bisector", "",
               f"{bis['n']} two-bisector instances; fit H_cost − V_cost = "

@@ -90,6 +90,7 @@ from instances.verify import verify
 __all__ = ["NotTwoScaled", "ch2c", "l1_separated", "reverse_ops"]
 
 STRATEGIES = ("one_by_one", "all_at_once")
+SWEEPS = ("alternate", "same")
 BISECTORS = ("auto", "horizontal", "vertical", "best")
 BASES = ("target-top", "mid", "start-bottom")
 PAIRINGS = ("flow", "seed")
@@ -412,13 +413,25 @@ def _sweep_dir(b: Builder, cells: Iterable[Cell]) -> int:
 
 
 def _phase1_exact(b: Builder, beta: int, strategy: str,
-                  clock: _Clock) -> None:
-    """PHASE_I of §2.5 (segment shifts); raises NotTwoScaled."""
+                  clock: _Clock, sweep: str = "alternate") -> None:
+    """PHASE_I of §2.5 (segment shifts); raises NotTwoScaled.
+
+    ``sweep="alternate"``: each shift visits the columns in the direction
+    opposite to the previous one (the first from the end nearer the
+    robot), so the robot never walks back across the shifted part.
+    ``sweep="same"``: the seed's subroutine ("visits every column ...,
+    moving the topmost tile of each column down") in one fixed direction,
+    the first shift's, for every shift: the robot walks back across the
+    shifted part before each further shift (the seed's account of why
+    all-at-once costs more on a U-shaped start)."""
     tiles = b.tiles
+    same = sweep == "same"
     d = _sweep_dir(b, tiles)
+    d0 = d
     while min(y for _, y in tiles) > beta:
         _shift_down(b, set(tiles), d, beta, clock)
-        d = -d
+        if not same:
+            d = -d
     K: set[Cell] = set()
     while True:
         free = tiles - _grounded(tiles, beta)
@@ -428,9 +441,9 @@ def _phase1_exact(b: Builder, beta: int, strategy: str,
             K = free
         elif not K:
             K = _comp([_nearest_free(b, free)], free)
-        d = _sweep_dir(b, K)
+        d = d0 if same else _sweep_dir(b, K)
         K = _shift_down(b, K, d, beta, clock)
-        K = _shift_down(b, K, -d, beta, clock)
+        K = _shift_down(b, K, d if same else -d, beta, clock)
         if strategy == "one_by_one":
             free = tiles - _grounded(tiles, beta)
             meet = K & free
@@ -861,12 +874,13 @@ class _Growth:
 
 
 def _phase1(b: Builder, beta: int, strategy: str, exact: str,
-            clock: _Clock, info: dict[str, Any]) -> str:
+            clock: _Clock, info: dict[str, Any],
+            sweep: str = "alternate") -> str:
     """Phase I on the builder's tiles onto row β; returns the path."""
     if exact == "try":
         mark = len(b.ops)
         try:
-            _phase1_exact(b, beta, strategy, clock)
+            _phase1_exact(b, beta, strategy, clock, sweep)
             return "exact"
         except NotTwoScaled as e:
             info["fallback_reason"] = str(e)
@@ -1191,7 +1205,8 @@ class _Phase2:
 # ------------------------------------------------------------ one plan
 def _plan_frame(S: set[Cell], T: set[Cell], r0: Cell, *, overlap: bool,
                 strategy: str, base: str, pairing: str, shift: str,
-                exact: str, clock: _Clock) -> tuple[Builder, dict]:
+                exact: str, clock: _Clock, sweep: str = "alternate"
+                ) -> tuple[Builder, dict]:
     """Plan in the normalised frame; returns the builder and meta."""
     info: dict[str, Any] = {}
     if overlap:
@@ -1209,7 +1224,7 @@ def _plan_frame(S: set[Cell], T: set[Cell], r0: Cell, *, overlap: bool,
     b = Builder(S, r0)
     b.mirror()  # compiled removability tests and walks
     info_a: dict[str, Any] = {}
-    path_a = _phase1(b, beta, strategy, exact, clock, info_a)
+    path_a = _phase1(b, beta, strategy, exact, clock, info_a, sweep)
     i1 = len(b.ops)
     # Plan B: Phase I on the (mirrored) target, planned only.
     mt = {mu(c) for c in T}
@@ -1217,7 +1232,8 @@ def _plan_frame(S: set[Cell], T: set[Cell], r0: Cell, *, overlap: bool,
     bb = Builder(mt, rt)
     bb.mirror()
     info_b: dict[str, Any] = {}
-    path_b = _phase1(bb, mu((0, beta))[1], strategy, exact, clock, info_b)
+    path_b = _phase1(bb, mu((0, beta))[1], strategy, exact, clock, info_b,
+                     sweep)
     ht = {mu(c) for c in bb.tiles}
     p2: dict[str, Any] = {}
     ph2 = _Phase2(b, beta, ht, clock, p2)
@@ -1313,7 +1329,7 @@ def ch2c(instance: Instance, *, cost: CostModel,
          strategy: str = "one_by_one", bisector: str = "auto",
          base: str = "target-top", pairing: str = "flow",
          shift: str = "auto", exact: str = "try", self_check: bool = False,
-         **params: Any) -> Result:
+         sweep: str = "alternate", **params: Any) -> Result:
     """CH2C (Configuration → Histogram → Configuration), Becker et al.
 
     Parameters
@@ -1329,6 +1345,10 @@ def ch2c(instance: Instance, *, cost: CostModel,
     strategy : {"one_by_one", "all_at_once"}
         Free components are lowered one by one (Becker et al.) or all
         together; only the empty moves should differ.
+    sweep : {"alternate", "same"}
+        Column order of the exact path's segment shifts: alternating
+        direction (default), or the seed's one fixed direction (the robot
+        walks back before each shift). S-growth is unaffected.
     bisector : {"auto", "horizontal", "vertical", "best"}
         Axis for two bisectors: ``auto`` takes the horizontal one when the
         vertical box gap is at most the horizontal one (the seed's rule);
@@ -1362,9 +1382,9 @@ def ch2c(instance: Instance, *, cost: CostModel,
         ``guarantee``. The fallback carries no approximation guarantee.
     """
     opts = {"strategy": strategy, "base": base, "pairing": pairing,
-            "shift": shift, "exact": exact}
+            "shift": shift, "exact": exact, "sweep": sweep}
     for name, value, allowed in (
-            ("strategy", strategy, STRATEGIES),
+            ("strategy", strategy, STRATEGIES), ("sweep", sweep, SWEEPS),
             ("bisector", bisector, BISECTORS), ("base", base, BASES),
             ("pairing", pairing, PAIRINGS), ("shift", shift, SHIFTS),
             ("exact", exact, EXACT)):

@@ -285,6 +285,58 @@ def test_strategies_same_displacement_on_two_scaled():
                 == b.counters["tile_displacement"])
 
 
+def test_same_sweep_verifies_and_changes_only_empty_moves():
+    """sweep="same" (the seed's fixed-direction shifts) gives verified
+    schedules; on the exact path only the walking differs, and on the
+    goblet it makes the robot walk back (more empty moves)."""
+    rng = random.Random(15)
+    exact = 0
+    for _ in range(12):
+        inst = _two_scaled_separated(rng, 2, 10)
+        a = _solve(inst)
+        b = _solve(inst, sweep="same")
+        assert b.params["sweep"] == "same"
+        assert verify(inst, b.schedule).ok
+        if a.meta["ch2c_path"] == b.meta["ch2c_path"] == "exact":
+            exact += 1
+            for k in ("move_loaded", "pickup", "dropoff",
+                      "tile_displacement"):
+                assert a.counters[k] == b.counters[k], k
+    assert exact >= 6
+    inst = _goblet()
+    for strategy in ("one_by_one", "all_at_once"):
+        a = _solve(inst, strategy=strategy, base="start-bottom")
+        b = _solve(inst, strategy=strategy, base="start-bottom",
+                   sweep="same")
+        assert (b.meta["phases"]["I"]["move_empty"]
+                > a.meta["phases"]["I"]["move_empty"]), strategy
+    with pytest.raises(ValueError, match="sweep"):
+        solve(inst, "ch2c", sweep="sideways")
+
+
+def test_sweep_reaches_the_cli(tmp_path, capsys):
+    import json
+
+    from experiments.cli import main
+    from instances.io import write_instance
+
+    path = tmp_path / "g.json"
+    write_instance(path, _goblet())
+    out = tmp_path / "s.json"
+    assert main(["solve", str(path), "-a", "ch2c", "--param", "sweep=same",
+                 "-o", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["params"]["sweep"] == "same"
+    out2 = tmp_path / "s2.json"
+    assert main(["solve", str(path), "-a", "ch2c", "-o", str(out2)]) == 0
+    assert json.loads(out2.read_text())["params"]["sweep"] == "alternate"
+    assert d["operations"] != json.loads(out2.read_text())["operations"]
+    assert main(["solve", str(path), "-a", "ch2c", "--param",
+                 "sweep=diagonal", "-o", str(tmp_path / "x.json")]) == 2
+    assert not (tmp_path / "x.json").exists()
+    capsys.readouterr()
+
+
 # ------------------------------------------------------------ bisectors
 def test_bisector_choice_and_best():
     rng = random.Random(6)
