@@ -1335,7 +1335,13 @@ def ch2c(instance: Instance, *, cost: CostModel,
     Parameters
     ----------
     instance : Instance
-        Any connected start and target with ``n >= 2`` (no obstacles).
+        Any connected start and target with ``n >= 2``. With obstacles
+        the plans of every orientation (axis and side) and base row are
+        tried in order of preference; the first whose drops all avoid the
+        obstacles is kept (under ``bisector="best"`` the cheapest of
+        those); if there is none the result is ``failed`` with reason
+        ``obstacle_in_histogram_area`` (``meta["blocked"]``: each plan
+        and its first drop on an obstacle).
     cost : CostModel
         Used to compare candidates under ``bisector="best"`` and to report.
     time_limit : float, optional
@@ -1396,19 +1402,17 @@ def ch2c(instance: Instance, *, cost: CostModel,
     all_params = dict(opts, bisector=bisector, seed=seed,
                       self_check=self_check)
     name = instance.name
-    if instance.obstacles:
-        return Result("ch2c", name, Status.FAILED, params=all_params,
-                      meta={"reason": "ch2c does not support obstacles"})
     if instance.n < 2:
         return Result("ch2c", name, Status.FAILED, params=all_params,
                       meta={"reason": "ch2c needs n >= 2"})
     clock = _Clock(time_limit)
     case, choices, vgap, hgap = _case(instance.start, instance.target)
     forced_unavailable = False
+    obstacles = instance.obstacles
     if case == "overlap":
         cands = [("overlap", s) for s in
                  ((_SIG_BELOW, _SIG_ABOVE, _SIG_LEFT, _SIG_RIGHT)
-                  if bisector == "best" else (_SIG_BELOW,))]
+                  if bisector == "best" or obstacles else (_SIG_BELOW,))]
     elif bisector == "best":
         cands = choices
     else:
@@ -1420,29 +1424,58 @@ def ch2c(instance: Instance, *, cost: CostModel,
             if want not in [c[0] for c in choices]:
                 want = choices[0][0]
         cands = [c for c in choices if c[0] == want]
+        if obstacles:  # the other axis too, after the preferred one
+            cands += [c for c in choices if c[0] != want]
+    # With obstacles: every orientation, then every base row, in order of
+    # preference; a plan is kept only if no drop lands on an obstacle
+    # (tiles sit only on cells dropped onto or on S, and S avoids O).
+    bases = ([base] + [x for x in BASES if x != base]
+             if obstacles and case != "overlap" else [base])
+    plans = [(axis, sig, bs) for axis, sig in cands for bs in bases]
+    compare = bisector == "best" and len(cands) > 1
     best = None
     tried = []
+    blocked: list[list[Any]] = []
     try:
-        for axis, sig in cands:
-            sched, info = _run_one(instance, sig, case == "overlap", opts,
+        for axis, sig, bs in plans:
+            o = opts if bs == base else dict(opts, base=bs)
+            sched, info = _run_one(instance, sig, case == "overlap", o,
                                    clock)
+            if obstacles:
+                hit = next((op.cell for op in sched.operations
+                            if op.kind == DROPOFF and op.cell in obstacles),
+                           None)
+                if hit is not None:
+                    blocked.append([axis, sig, bs, list(hit)])
+                    continue
             c_val = None
-            if self_check or len(cands) > 1:
+            if self_check or compare:
                 v = verify(instance, sched, cost)
                 if not v.ok:
                     raise PlanError(f"internal: invalid schedule "
                                     f"(op {v.index}: {v.reason})")
                 c_val = v.cost
             info["axis"] = axis
+            info["base"] = bs
             tried.append([axis, sig, c_val])
             if best is None or (c_val is not None and c_val < best[0]):
                 best = (c_val, sched, info)
+            if obstacles and not compare:
+                break
     except _Timeout:
         return Result("ch2c", name, Status.TIMEOUT, params=all_params,
                       meta={"reason": "time limit reached", "case": case})
     except PlanError as e:
         return Result("ch2c", name, Status.FAILED, params=all_params,
                       meta={"reason": f"planner error: {e}", "case": case})
+    if best is None:
+        return Result(
+            "ch2c", name, Status.FAILED, params=all_params,
+            meta={"reason": "obstacle_in_histogram_area",
+                  "detail": "every orientation and base row of the "
+                            "histograms puts a tile on an obstacle",
+                  "case": case,
+                  "blocked": blocked})
     _, sched, info = best
     fb = [ph for ph, key in (("I", "path_I"), ("III", "path_III"))
           if info[key] == "fallback"]
@@ -1462,6 +1495,8 @@ def ch2c(instance: Instance, *, cost: CostModel,
     }
     if len(tried) > 1:
         meta["tried"] = tried
+    if obstacles:
+        meta["obstacles"] = {"base": info["base"], "blocked": blocked}
     if forced_unavailable:
         meta["bisector_requested"] = bisector  # not a separating axis
     if "l1_matching" in info:

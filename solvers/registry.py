@@ -49,7 +49,9 @@ def register(spec: AlgorithmSpec) -> None:
 for _spec in (
     AlgorithmSpec("ch2c", "heuristics.ch2c:ch2c", "approximation",
                   "constant factor for disjoint boxes, 2-scaled inputs "
-                  "(Becker et al.); carry-optimal displacement there"),
+                  "(Becker et al.); carry-optimal displacement there; "
+                  "with obstacles only where its histograms avoid them",
+                  obstacles=True),
     AlgorithmSpec("glc", "heuristics.glc:glc", "heuristic",
                   "complete for n >= 2 without obstacles", obstacles=True),
     AlgorithmSpec("mwpm", "heuristics.mwpm:mwpm", "heuristic",

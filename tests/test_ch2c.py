@@ -154,7 +154,8 @@ def test_obstacles_and_bad_options():
     inst = Instance(frozenset({(0, 0), (1, 0)}), frozenset({(0, 3),
                                                           (0, 4)}),
                     obstacles=frozenset({(5, 5)}))
-    assert solve(inst, "ch2c").status == Status.FAILED
+    r = _solve(inst)  # the obstacle is far from every plan's drops
+    assert verify(inst, r.schedule).ok
     plain = Instance(inst.start, inst.target)
     with pytest.raises(ValueError):
         solve(plain, "ch2c", strategy="sideways")
@@ -426,3 +427,42 @@ def test_large_gap_and_far_offsets():
         t = shift(random_polyomino(len(s), rng), rng.randint(-40, 40),
                   -rng.randint(40, 80))
         _solve(Instance(frozenset(s), frozenset(t)))
+
+
+# ------------------------------------------------------------ obstacles
+def _ell_pair(obstacles) -> Instance:
+    """A 2-scaled L above a 2-scaled bar (horizontal bisector only)."""
+    return Instance(frozenset(scale_cells({(0, 5), (1, 5), (1, 6)})),
+                    frozenset(scale_cells({(0, 0), (1, 0), (2, 0)})),
+                    obstacles=frozenset(obstacles), name="ell-pair")
+
+
+def test_obstacles_clear_of_the_histograms_solve():
+    for obst in ([(40, 40)], [(-3, 3), (9, -2), (2, 14)]):
+        inst = _ell_pair(obst)
+        r = _solve(inst)
+        assert verify(inst, r.schedule).ok
+        assert r.meta["obstacles"] == {"base": "target-top", "blocked": []}
+
+
+def test_obstacle_in_the_preferred_area_picks_another_base():
+    # (4, 7) is dropped onto with base start-bottom only.
+    inst = _ell_pair([(4, 7)])
+    r = _solve(inst, base="start-bottom")
+    assert verify(inst, r.schedule).ok
+    assert r.meta["obstacles"]["base"] != "start-bottom"
+    blocked = r.meta["obstacles"]["blocked"]
+    assert [b[2] for b in blocked] == ["start-bottom"]
+    assert blocked[0][3] == [4, 7]
+    assert not any(op.kind == "dropoff" and op.cell == (4, 7)
+                   for op in r.schedule.operations)
+
+
+def test_obstacle_in_the_way_fails_cleanly():
+    inst = _ell_pair([(0, 3)])  # every plan lowers column 0 through it
+    r = solve(inst, "ch2c")
+    assert r.status == Status.FAILED and r.schedule is None
+    assert r.meta["reason"] == "obstacle_in_histogram_area"
+    assert len(r.meta["blocked"]) == 3  # one axis, three base rows
+    r = solve(inst, "ch2c", bisector="best")
+    assert r.status == Status.FAILED and r.schedule is None

@@ -105,7 +105,10 @@ def test_obstacles_supported() -> None:
         assert verify(inst, res.schedule).ok
     ch2c_row = next(r for r in res.meta["paper"]
                     if r["algorithm"] == "ch2c")
-    assert ch2c_row["status"] == "failed"  # CH2C: no obstacles
+    # CH2C plans only where its histograms avoid the obstacles (here they
+    # do); the portfolio's row agrees with a verified standalone run
+    alone = solve(inst, "ch2c")
+    assert ch2c_row["status"] == alone.status == "feasible"
 
 
 def test_plan_walks_never_costlier_and_valid() -> None:
