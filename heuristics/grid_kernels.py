@@ -23,22 +23,29 @@ from instances.jit import njit
 
 @njit(cache=True)
 def _carry_astar(occ: np.ndarray, tx: int, ty: int, gx: int, gy: int,
-                 limit: int, best: np.ndarray, touched: np.ndarray) -> int:
+                 limit: int, best: np.ndarray, touched: np.ndarray,
+                 cur: np.ndarray, nxt: np.ndarray) -> int:
     """Walking distance on ``occ`` without cell (tx, ty) from its tile
     neighbours to a tile neighbour of (gx, gy); −1 when none is within
-    ``limit`` (< 0: no limit). The A* of
-    :func:`heuristics.local.carry_len` (heuristic ``max(d(·, g) − 1, 0)``,
-    consistent, so the first goal popped is at the shortest distance and
-    a popped ``f > limit`` proves there is none within ``limit``); on open
-    shapes it expands about the cells along the walk, not a whole disc
-    as a BFS does. ``best`` (all −1 on entry and on exit) and
-    ``touched`` are scratch arrays of ``occ``'s size."""
+    ``limit`` (< 0: no limit). The distance of
+    :func:`heuristics.local.carry_len`'s A*, with the heuristic
+    ``h = d(·, g) − 1`` (consistent; −1 only on g itself, when g is a
+    tile) and the heap replaced by two buckets: a step changes
+    ``f = g + h`` by 0 or 2, so
+    the levels ``f`` are taken in increasing order from a stack each
+    (stale entries skipped); the first goal taken is at the shortest
+    distance, and a level ``f > limit`` proves there is none within
+    ``limit``. Only the distance is returned, so the order inside a level
+    does not matter. ``best`` (all −1 on entry and on exit) and
+    ``touched`` are scratch arrays of ``occ``'s size; ``cur`` and ``nxt``
+    of twice that."""
     W, H = occ.shape
     dxs = (1, 0, -1, 0)
     dys = (0, 1, 0, -1)
     nt = 0
-    heap = [(0, 0, 0, 0)]
-    heap.pop()
+    nc = 0
+    nn = 0
+    level = W + H + 1 << 20
     for k in range(4):
         x = tx + dxs[k]
         y = ty + dys[k]
@@ -46,17 +53,38 @@ def _carry_astar(occ: np.ndarray, tx: int, ty: int, gx: int, gy: int,
             best[x, y] = 0
             touched[nt] = x * H + y
             nt += 1
-            h = abs(x - gx) + abs(y - gy) - 1
-            heapq.heappush(heap, (h if h > 0 else 0, 0, x, y))
+            f = abs(x - gx) + abs(y - gy) - 1
+            if f < level:
+                level = f
+    # seed the first level (sources may differ in f by 2)
+    for i in range(nt):
+        v = touched[i]
+        x = v // H
+        y = v % H
+        if abs(x - gx) + abs(y - gy) - 1 == level:
+            cur[nc] = v
+            nc += 1
+        else:
+            nxt[nn] = v
+            nn += 1
     found = -1
-    while len(heap) > 0:
-        f, ng, x, y = heapq.heappop(heap)
-        g = -ng
-        if g > best[x, y]:
-            continue
-        if limit >= 0 and f > limit:
+    while nc > 0 or nn > 0:
+        if nc == 0:  # next level: swap the buckets
+            cur, nxt = nxt, cur
+            nc = nn
+            nn = 0
+            level += 2
+        if limit >= 0 and level > limit:
             break
-        if abs(x - gx) + abs(y - gy) == 1:
+        nc -= 1
+        v = cur[nc]
+        x = v // H
+        y = v % H
+        g = best[x, y]
+        h = abs(x - gx) + abs(y - gy) - 1
+        if g + h != level:
+            continue  # stale: reached again at a lower level
+        if h == 0:
             found = g
             break
         g1 = g + 1
@@ -72,8 +100,12 @@ def _carry_astar(occ: np.ndarray, tx: int, ty: int, gx: int, gy: int,
                     touched[nt] = nx * H + ny
                     nt += 1
                 best[nx, ny] = g1
-                h = abs(nx - gx) + abs(ny - gy) - 1
-                heapq.heappush(heap, (g1 + (h if h > 0 else 0), -g1, nx, ny))
+                if g1 + abs(nx - gx) + abs(ny - gy) - 1 == level:
+                    cur[nc] = nx * H + ny
+                    nc += 1
+                else:
+                    nxt[nn] = nx * H + ny
+                    nn += 1
     for i in range(nt):
         v = touched[i]
         best[v // H, v % H] = -1
@@ -334,6 +366,8 @@ class Occupancy:
         self.queue = np.empty(w * h, dtype=np.int64)
         self.parent = np.empty((w, h), dtype=np.int64)
         self._stack: np.ndarray | None = None
+        self._b1: np.ndarray | None = None
+        self._b2: np.ndarray | None = None
         self._cut = None
 
     def _fit(self, c: Cell) -> None:
@@ -412,10 +446,13 @@ class Occupancy:
             return None
         self._fit(g)
         self._fit(t)
+        if self._b1 is None or len(self._b1) < 2 * self.occ.size:
+            self._b1 = np.empty(2 * self.occ.size, dtype=np.int64)
+            self._b2 = np.empty(2 * self.occ.size, dtype=np.int64)
         d = _carry_astar(self.occ, t[0] - self.x0, t[1] - self.y0,
                          g[0] - self.x0, g[1] - self.y0,
                          -1 if limit is None else limit, self.dist,
-                         self.queue)
+                         self.queue, self._b1, self._b2)
         return None if d < 0 else int(d)
 
     def walk(self, r: Cell, c: Cell, beside: bool = True

@@ -53,6 +53,7 @@ from heuristics.builder import Builder, PlanError
 from heuristics.glc import GLCPlanner, Stuck, TimeUp, removable
 from heuristics.grid_kernels import Occupancy
 from heuristics.local import (
+    CellArray,
     IncrementalAssignment,
     RemovableOracle,
     Zobrist,
@@ -88,13 +89,52 @@ class _Metric:
             return np.abs(self.ta - np.asarray(c)).sum(axis=1).astype(float)
         return np.array([f.get(c, np.inf) for f in self.fields])
 
-    def to(self, j: int, cells: list[Cell]) -> np.ndarray:
-        """Distances from each of ``cells`` to target cell ``j``."""
+    def to(self, j: int, cells: np.ndarray) -> np.ndarray:
+        """Distances from each of ``cells`` (an ``(m, 2)`` array) to
+        target cell ``j``."""
         if self.fields is None:
-            return np.abs(np.asarray(cells, dtype=np.int64)
-                          - self.ta[j]).sum(axis=1).astype(float)
+            return np.abs(cells - self.ta[j]).sum(axis=1).astype(float)
         f = self.fields[j]
-        return np.array([f.get(c, np.inf) for c in cells])
+        return np.array([f.get((x, y), np.inf) for x, y in cells.tolist()])
+
+
+class _Border(CellArray):
+    """Empty cells next to the tiles with their numbers of tile
+    neighbours, kept as arrays (``view()``, ``cnt``) for vectorised
+    scans."""
+
+    def __init__(self) -> None:
+        super().__init__((), 64)
+        self.cnt = np.zeros(len(self.arr), dtype=np.int64)
+
+    def inc(self, c: Cell) -> None:
+        i = self.pos.get(c)
+        if i is None:
+            self.set(c, 1)
+        else:
+            self.cnt[i] += 1
+
+    def set(self, c: Cell, k: int) -> None:
+        if c not in self.pos:
+            self.add(c)
+            if len(self.cnt) < len(self.arr):
+                self.cnt = np.concatenate(
+                    [self.cnt, np.zeros(len(self.arr) - len(self.cnt),
+                                        dtype=np.int64)])
+        self.cnt[self.pos[c]] = k
+
+    def dec(self, c: Cell) -> None:
+        i = self.pos[c]
+        self.cnt[i] -= 1
+        if self.cnt[i] == 0:
+            self.discard(c)
+
+    def discard(self, c: Cell) -> None:
+        i = self.pos.get(c)
+        if i is None:
+            return
+        self.cnt[i] = self.cnt[self.size - 1]
+        self.remove(c)
 
 
 def mwpm(instance: Instance, *, cost: CostModel,
@@ -160,46 +200,45 @@ def mwpm(instance: Instance, *, cost: CostModel,
     limit = int(m0) if max_transfers is None else max_transfers
     row_of: dict[Cell, int] = {c: i for i, c in enumerate(out_cells)}
     row_cell = np.asarray(out_cells, dtype=np.int64).reshape(-1, 2)
-    oracle = RemovableOracle(b.tiles) if removal == "oracle" else None
-    occ = Occupancy(b.tiles)  # compiled carry costs and walks
+    occ = Occupancy(b.tiles)  # compiled carry costs, walks and cut tiles
+    oracle = (RemovableOracle(b.tiles, occ=occ) if removal == "oracle"
+              else None)
     col_of: dict[Cell, int] = {c: j for j, c in enumerate(in_cells)}
 
     # Empty cells next to C, with their number of tile neighbours.
-    border: dict[Cell, int] = {}
+    border = _Border()
     for c in b.tiles:
         for nb in neighbours(c):
             if nb not in b.tiles and nb not in obstacles:
-                border[nb] = border.get(nb, 0) + 1
+                border.inc(nb)
     h = Zobrist.of(b.tiles)
     seen = {h}
     transfers = 0
     reason: str | None = None
     kc = max(1, carry_candidates)
 
-    def candidate_cells(ell: Cell) -> list[Cell]:
-        out = []
-        for q, k in border.items():
-            if q == ell:
-                continue
-            if k == 1 and abs(q[0] - ell[0]) + abs(q[1] - ell[1]) == 1:
-                continue  # its only tile neighbour is ℓ itself
-            out.append(q)
-        return out
+    def candidate_cells(ell: Cell) -> np.ndarray:
+        """Border cells other than ℓ with a tile neighbour besides ℓ."""
+        qa = border.view()
+        k = border.cnt[:len(qa)]
+        dl = np.abs(qa - np.asarray(ell)).sum(axis=1)
+        # dl == 0: ℓ itself; k == 1 next to ℓ: its only tile neighbour is ℓ
+        return qa[(dl > 0) & ~((k == 1) & (dl == 1))]
 
     def try_move(ell: Cell) -> tuple[Cell, int] | None:
         """Best cell for ``ℓ`` if it is strictly nearer to π(ℓ)."""
         i = row_of[ell]
         j = match.partner(i)
         w = match.weight(i)
-        cells = candidate_cells(ell)
-        if not cells:
+        qa = candidate_cells(ell)
+        if not len(qa):
             return None
-        d = metric.to(j, cells)
+        d = metric.to(j, qa)
         dmin = d.min()
         if not dmin < w:
             return None
-        idx = np.nonzero(d == dmin)[0].tolist()
-        best = sorted((cells[k] for k in idx), key=yx)[:kc]
+        cells = [(int(x), int(y)) for x, y in qa[d == dmin].tolist()]
+        best = sorted(cells, key=yx)[:kc]
         if len(best) == 1:
             return best[0], j
         best_cc: int | None = None
@@ -223,8 +262,15 @@ def mwpm(instance: Instance, *, cost: CostModel,
             rc = row_cell[rows]
             order = np.lexsort((rc[:, 0], rc[:, 1], -w))
             if oracle is not None:
+                # one compiled articulation pass, every row at once
                 oracle.new_step()
-                is_rem = oracle.is_removable
+                oracle.stats["tarjan"] += 1
+                cut = occ.cut_mask()
+                ok = cut[rc[order, 0] - occ.x0, rc[order, 1] - occ.y0] == 0
+                order = order[ok]
+
+                def is_rem(_c: Cell) -> bool:
+                    return True
             else:
                 is_rem = removable(b.tiles).__contains__
             any_removable = False
@@ -258,17 +304,15 @@ def mwpm(instance: Instance, *, cost: CostModel,
             # Update the border counts (ℓ left, q arrived).
             for nb in neighbours(ell):
                 if nb in border:
-                    border[nb] -= 1
-                    if border[nb] == 0:
-                        del border[nb]
-            border.pop(q, None)
+                    border.dec(nb)
+            border.discard(q)
             for nb in neighbours(q):
                 if (nb != ell and nb not in b.tiles
                         and nb not in obstacles):
-                    border[nb] = border.get(nb, 0) + 1
+                    border.inc(nb)
             k_ell = sum(nb in b.tiles for nb in neighbours(ell))
             if k_ell:
-                border[ell] = k_ell
+                border.set(ell, k_ell)
             # Update the matching.
             i = row_of.pop(ell)
             if q in col_of:

@@ -123,3 +123,16 @@ def test_compiled_lockstep_equals_lockstep_split() -> None:
                 assert occ.lockstep(p, starts, budget) == ref, (trial, p)
                 seen[ref] += 1
     assert min(seen.values()) > 50, seen
+
+
+def test_carry_len_to_a_tile_cell_equals_reference() -> None:
+    """The bucketed A* also when g is itself a tile (h = −1 there)."""
+    rng = random.Random(3)
+    for _ in range(120):
+        tiles = set(random_polyomino(rng.randint(3, 60), rng))
+        occ = Occupancy(tiles)
+        for _ in range(5):
+            t, g = rng.choice(sorted(tiles)), rng.choice(sorted(tiles))
+            limit = rng.choice([None, 0, 2, 5, 20])
+            assert occ.carry_len(t, g, limit) == carry_len(tiles, t, g,
+                                                           limit)
