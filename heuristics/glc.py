@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -191,8 +190,10 @@ class GLCPlanner:
         self.rest = CellArray(sorted(b.tiles - self.K, key=yx),
                               len(b.tiles))
         # dd[i]: Manhattan distance from rest's i-th cell to the nearest
-        # cell of N, kept exact under the changes of each step.
+        # cell of N — exact where stale[i] is False, else a lower bound
+        # (N lost that tile's nearest cell), made exact when needed.
         self.dd = np.full(len(self.rest.arr), np.inf)
+        self.stale = np.zeros(len(self.rest.arr), dtype=bool)
         if len(self.rest) and self.N:
             self.dd[:len(self.rest)] = _nearest_dist(
                 self.rest.view(), np.asarray(sorted(self.N), dtype=np.int64))
@@ -269,21 +270,7 @@ class GLCPlanner:
         gs = sorted(self.N, key=yx)
         ga = np.asarray(gs, dtype=np.int64)
         ra = rest.view()
-        d = self.dd[:len(rest)]
-        if self.oracle is not None:
-            ts, level = self._removable_nearest(ra, d)
-        else:
-            order = np.argsort(d, kind="stable")
-            is_rem = self._removal_test()
-            level = None
-            ts = []
-            for idx in order.tolist():
-                if level is not None and d[idx] > level:
-                    break
-                t = rest.cell(idx)
-                if is_rem(t):
-                    level = d[idx]
-                    ts.append(t)
+        ts, level = self._removable_nearest(ra, ga)
         if not ts:
             raise Stuck("no_removable_tile", "every tile outside K is cut")
         # The pairs at distance `level` in (y, x) order of g, then t; only
@@ -323,64 +310,60 @@ class GLCPlanner:
 
     def _rest_remove(self, c: Cell) -> None:
         rest = self.rest
-        self.dd[rest.pos[c]] = self.dd[rest.size - 1]
+        i, last = rest.pos[c], rest.size - 1
+        self.dd[i] = self.dd[last]
+        self.stale[i] = self.stale[last]
         rest.remove(c)
 
     def _update_dd(self, gone: Cell, added: list[Cell]) -> None:
-        """Keep ``dd`` exact after N lost ``gone`` and gained ``added``:
+        """Keep ``dd`` valid after N lost ``gone`` and gained ``added``:
         a distance can grow only where ``gone`` was a nearest cell (those
-        are recomputed against all of N), and shrinks to the new cells."""
+        become stale lower bounds), and shrinks to the new cells."""
         m = len(self.rest)
         if not m:
             return
         ra = self.rest.view()
         d = self.dd[:m]
-        aff = np.nonzero(d == np.abs(ra - np.asarray(gone)).sum(axis=1))[0]
-        if added:
-            np.minimum(d, _nearest_dist(ra, np.asarray(added,
-                                                       dtype=np.int64)),
-                       out=d)
-        if aff.size:
-            if self.N:
-                na = np.asarray(sorted(self.N), dtype=np.int64)
-                d[aff] = _nearest_dist(ra[aff], na)
-            else:
-                d[aff] = np.inf
+        self.stale[:m] |= d == np.abs(ra - np.asarray(gone)).sum(axis=1)
+        for c in added:
+            np.minimum(d, np.abs(ra - np.asarray(c)).sum(axis=1), out=d)
 
-    def _removable_nearest(self, ra: np.ndarray, d: np.ndarray
+    def _removable_nearest(self, ra: np.ndarray, ga: np.ndarray
                            ) -> tuple[list[Cell], float | None]:
-        """The removable tiles of ``ra`` at the smallest distance ``d``,
-        and that distance: the tiles the scan of the Tarjan path
-        collects, from one compiled articulation pass (vectorised)."""
-        occ = self.occ
-        assert self.oracle is not None
-        self.oracle.stats["tarjan"] += 1
-        cut = occ.cut_mask()
-        rem = np.nonzero(cut[ra[:, 0] - occ.x0, ra[:, 1] - occ.y0] == 0)[0]
-        if not rem.size:
+        """The removable tiles of ``ra`` (= C∖K) nearest to ``ga`` (= N)
+        and their distance. Removability: one compiled articulation pass
+        (the oracle), or one Tarjan pass (``removal="tarjan"``); the
+        distances: ``dd``, whose stale lower bounds are made exact only
+        for the tiles that reach the minimum (exactly the minimum of the
+        exact distances, as every bound is at most its distance)."""
+        m = len(ra)
+        if self.oracle is not None:
+            occ = self.occ
+            self.oracle.stats["tarjan"] += 1
+            cut = occ.cut_mask()
+            rem = cut[ra[:, 0] - occ.x0, ra[:, 1] - occ.y0] == 0
+        else:
+            ok = removable(self.b.tiles)
+            rem = np.fromiter((c in ok for c in map(tuple, ra.tolist())),
+                              dtype=bool, count=m)
+        idx = np.nonzero(rem)[0]
+        if not idx.size:
             return [], None
-        dr = d[rem]
-        level = dr.min()
-        ts = [(int(x), int(y)) for x, y in ra[rem[dr == level]].tolist()]
+        dd, stale = self.dd, self.stale
+        while True:
+            dr = dd[idx]
+            level = dr.min()
+            at = idx[dr == level]
+            st = at[stale[at]]
+            if not st.size:
+                break
+            dd[st] = _nearest_dist(ra[st], ga)
+            stale[st] = False
+        ts = [(int(x), int(y)) for x, y in ra[at].tolist()]
         return ts, level
 
     def _transfer(self, t: Cell, g: Cell) -> None:
         transfer(self.b, t, g, self.oracle, self.occ)
-
-    def _removal_test(self) -> Callable[[Cell], bool]:
-        """Exact removability for this step: the oracle, or one Tarjan
-        pass computed on first use (``removal="tarjan"``)."""
-        if self.oracle is not None:
-            self.oracle.new_step()
-            return self.oracle.is_removable
-        cache: list[set[Cell]] = []
-
-        def test(t: Cell) -> bool:
-            if not cache:
-                cache.append(removable(self.b.tiles))
-            return t in cache[0]
-
-        return test
 
 
 def glc(instance: Instance, *, cost: CostModel,

@@ -31,6 +31,7 @@ from scipy.optimize import linear_sum_assignment
 from heuristics.builder import PlanError
 from instances.config import lockstep_split, ring_groups
 from instances.geometry import Cell, manhattan, neighbours
+from instances.jit import njit
 from instances.schedule import DROPOFF, PICKUP, Op
 
 if TYPE_CHECKING:
@@ -245,6 +246,15 @@ class IncrementalAssignment:
 
     def _augment(self, cur: int) -> None:
         self.augmentations += 1
+        ok = _augment_kernel(self.c, self.u, self.v, self.col4row,
+                             self.row4col, self.col_alive, cur)
+        if not ok:
+            raise ValueError("no perfect matching")
+
+    def _augment_numpy(self, cur: int) -> None:
+        """:meth:`_augment` in numpy (the reference the compiled kernel
+        is tested against: same arithmetic, same ties)."""
+        self.augmentations += 1
         k = self.k
         spc = np.full(k, INF)
         path = np.full(k, -1, dtype=np.int64)
@@ -287,6 +297,76 @@ class IncrementalAssignment:
             self.col4row[i], j = j, int(self.col4row[i])
             if i == cur:
                 break
+
+
+@njit(cache=True)
+def _augment_kernel(c: np.ndarray, u: np.ndarray, v: np.ndarray,
+                    col4row: np.ndarray, row4col: np.ndarray,
+                    col_alive: np.ndarray, cur: int) -> bool:
+    """:meth:`IncrementalAssignment._augment_numpy`, compiled: the same
+    shortest augmenting path from row ``cur`` (the same floating-point
+    expressions in the same order, the first minimal column, preferring
+    the first free one among ties), the same dual update. Updates
+    ``u, v, col4row, row4col`` in place; False when no column is
+    reachable (no perfect matching)."""
+    k = c.shape[0]
+    spc = np.full(k, np.inf)
+    path = np.full(k, -1, dtype=np.int64)
+    remaining = col_alive.copy()
+    sc = np.zeros(k, dtype=np.bool_)
+    sr = np.empty(k + 1, dtype=np.int64)
+    nsr = 0
+    min_val = 0.0
+    i = cur
+    sink = -1
+    while sink < 0:
+        sr[nsr] = i
+        nsr += 1
+        ui = u[i]
+        best = np.inf
+        jbest = -1
+        jfree = -1
+        for j in range(k):
+            if not remaining[j]:
+                continue
+            r = min_val + c[i, j] - ui - v[j]
+            if r < spc[j]:
+                spc[j] = r
+                path[j] = i
+            val = spc[j]
+            if val < best:
+                best = val
+                jbest = j
+                jfree = j if row4col[j] < 0 else -1
+            elif val == best and jfree < 0 and row4col[j] < 0:
+                jfree = j
+        if jbest < 0 or best == np.inf:
+            return False
+        min_val = best
+        j = jfree if jfree >= 0 else jbest
+        sc[j] = True
+        remaining[j] = False
+        if row4col[j] < 0:
+            sink = j
+        else:
+            i = row4col[j]
+    u[cur] += min_val
+    for q in range(1, nsr):
+        i = sr[q]
+        u[i] += min_val - spc[col4row[i]]
+    for j in range(k):
+        if sc[j]:
+            v[j] -= min_val - spc[j]
+    j = sink
+    while True:
+        i = path[j]
+        row4col[j] = i
+        nj = col4row[i]
+        col4row[i] = j
+        j = nj
+        if i == cur:
+            break
+    return True
 
 
 # ---------------------------------------------------------------- stats

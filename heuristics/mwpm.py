@@ -68,7 +68,8 @@ from instances.geometry import Cell, neighbours
 from instances.instance import Instance
 from instances.result import Result, Status
 
-REASONS = ("no_movable_tile", "no_progress", "cycle", "iteration_limit")
+REASONS = ("no_movable_tile", "no_progress", "cycle", "iteration_limit",
+           "matching_too_large")
 
 
 class _Metric:
@@ -141,7 +142,8 @@ def mwpm(instance: Instance, *, cost: CostModel,
          time_limit: float | None = None, seed: int = 0,
          mode: str = "literal", fallback: str | None = None,
          max_transfers: int | None = None,
-         carry_candidates: int = 10, removal: str = "oracle") -> Result:
+         carry_candidates: int = 10, removal: str = "oracle",
+         max_matching: int = 12_000) -> Result:
     """MWPMexpand (deterministic; ``seed`` is unused).
 
     Parameters
@@ -162,6 +164,11 @@ def mwpm(instance: Instance, *, cost: CostModel,
         Nearest cells ``q`` that get the carry-cost tie-break.
     removal : {"oracle", "tarjan"}
         Removability test (identical schedules; the oracle is faster).
+    max_matching : int
+        Largest ``|C∖T|`` matched: the matching is a dense k×k matrix
+        (about 6·k²·8 bytes at its peak while the duals are set up, 4.8 GB
+        at k = 10,000), so larger inputs fail at once with reason
+        ``matching_too_large`` instead of exhausting memory.
 
     Returns
     -------
@@ -178,7 +185,8 @@ def mwpm(instance: Instance, *, cost: CostModel,
         raise ValueError("fallback must be None or 'glc'")
     params = {"mode": mode, "fallback": fallback,
               "max_transfers": max_transfers,
-              "carry_candidates": carry_candidates, "removal": removal}
+              "carry_candidates": carry_candidates, "removal": removal,
+              "max_matching": max_matching}
     name = instance.name
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
@@ -188,6 +196,11 @@ def mwpm(instance: Instance, *, cost: CostModel,
 
     out_cells = sorted(b.tiles - target, key=yx)
     in_cells = sorted(target - b.tiles, key=yx)
+    if len(out_cells) > max_matching:
+        return Result("mwpm", name, Status.FAILED, None, params=params,
+                      meta={"reason": "matching_too_large",
+                            "detail": f"{len(out_cells)} tiles to match > "
+                                      f"max_matching = {max_matching}"})
     box = field_box(instance.start, target, obstacles)
     metric = _Metric(in_cells, obstacles, box)
     cmat = (np.array([metric.row(c) for c in out_cells])

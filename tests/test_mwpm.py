@@ -152,6 +152,35 @@ def test_incremental_assignment_matches_scipy():
             assert sorted(a.col4row[rows].tolist()) == cols.tolist()
 
 
+def test_compiled_augmentation_equals_numpy_reference():
+    """The compiled augmenting path gives the same matching and the same
+    duals, bit for bit, as the numpy reference (ties included)."""
+    rng = np.random.default_rng(1)
+    steps = 0
+    for _ in range(60):
+        k = int(rng.integers(2, 30))
+        c = rng.integers(0, 6, (k, k)).astype(float)  # many ties
+        a, b = IncrementalAssignment(c), IncrementalAssignment(c)
+        b._augment = b._augment_numpy
+        for _ in range(2 * k):
+            rows = np.nonzero(a.row_alive)[0]
+            if not rows.size:
+                break
+            i = int(rng.choice(rows))
+            if rng.random() < 0.6:
+                row = rng.integers(0, 6, k).astype(float)
+                a.replace_row(i, row)
+                b.replace_row(i, row)
+            else:
+                j = int(rng.choice(np.nonzero(a.col_alive)[0]))
+                a.delete(i, j)
+                b.delete(i, j)
+            for x in ("col4row", "row4col", "u", "v"):
+                assert np.array_equal(getattr(a, x), getattr(b, x)), x
+            steps += 1
+    assert steps > 500
+
+
 def test_mwpm_obstacles():
     rng = random.Random("mwpm-obstacles")
     for _ in range(80):
@@ -178,3 +207,13 @@ def test_oracle_and_tarjan_give_the_same_result():
             b = solve(inst, "mwpm", mode=mode, removal="tarjan")
             assert a.schedule == b.schedule
             assert a.meta.get("reason") == b.meta.get("reason")
+
+
+def test_matching_size_guard():
+    rng = random.Random(21)
+    inst = random_instance(8, rng, "separated")
+    res = solve(inst, "mwpm", max_matching=3)
+    assert res.status == Status.FAILED and res.schedule is None
+    assert res.meta["reason"] == "matching_too_large"
+    assert solve(inst, "mwpm", max_matching=8).meta.get(
+        "reason") != "matching_too_large"
