@@ -11,10 +11,13 @@ from __future__ import annotations
 import heapq
 from collections import deque
 from collections.abc import Collection, Iterable
+from typing import TYPE_CHECKING
 
-from heuristics.grid_kernels import Occupancy
 from instances.geometry import Cell, manhattan, neighbours
 from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
+
+if TYPE_CHECKING:
+    from heuristics.grid_kernels import Occupancy
 
 
 class PlanError(RuntimeError):
@@ -130,6 +133,8 @@ class Builder:
         """A compiled :class:`heuristics.grid_kernels.Occupancy` of the
         tiles that every later pickup and drop keeps up to date."""
         if self.occ is None:
+            from heuristics.grid_kernels import Occupancy  # numba: lazy
+
             self.occ = Occupancy(self.tiles)
         return self.occ
 

@@ -36,13 +36,13 @@ reachable from ``S`` in the free grid; otherwise no schedule
 exists (the tiles always lie in one free component) and the result is
 ``infeasible``.
 
-Cost per transfer: removability from :class:`heuristics.local.
-RemovableOracle` (ring test, cached cut witnesses, lock-step searches,
-and an O(n) Tarjan pass only when those get expensive; ``removal=
-"tarjan"`` forces one pass per transfer and yields the same schedule), a
-vectorised or KD-tree closest-pair query over the incrementally kept
-``C∖K``, and A* walks. The bridge phase (``d₀`` transfers) uses one
-Tarjan pass per transfer.
+Cost per transfer: one compiled articulation pass over an occupancy
+mirror of the tiles (:meth:`heuristics.grid_kernels.Occupancy.cut_mask`;
+``removal="tarjan"`` uses an interpreted Tarjan pass and yields the same
+schedule), the distances from ``C∖K`` to ``N`` kept as lower bounds that
+are made exact only where they reach the minimum, compiled carry-cost
+and walk searches. The bridge phase (``d₀`` transfers) uses one Tarjan
+pass per transfer.
 """
 
 from __future__ import annotations
@@ -139,9 +139,10 @@ class GLCPlanner:
         How many minimal-distance pairs get the carry-cost tie-break.
     removal : {"oracle", "tarjan"}
         How removability is decided (same answers, hence the same
-        schedule): :class:`heuristics.local.RemovableOracle`, or one
-        Tarjan pass per transfer. The planner must own ``b`` while it
-        runs (the oracle tracks every pickup and drop).
+        schedule): one compiled articulation pass on the planner's
+        occupancy mirror per transfer (``"oracle"``), or one interpreted
+        Tarjan pass. The planner must own ``b`` while it runs (its
+        mirror tracks every pickup and drop).
     """
 
     def __init__(self, b: Builder, target: frozenset[Cell],

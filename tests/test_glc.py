@@ -13,6 +13,7 @@ from shapes import random_instance, random_polyomino, special_instances
 
 from heuristics.builder import Builder
 from heuristics.glc import GLCPlanner, removable
+from heuristics.grid_kernels import Occupancy
 from heuristics.local import RemovableOracle, cut_tiles
 from instances import Instance
 from instances.config import (
@@ -178,10 +179,14 @@ def test_removable_oracle_matches_tarjan_on_random_walks():
     arbitrary legal pickups and drops (including ones far from a cached
     cut tile, which may close or open cycles)."""
     rng = random.Random("oracle")
-    for _ in range(120):
+    for trial in range(120):
         tiles = set(random_polyomino(rng.randint(2, 50), rng))
+        # every third oracle answers from a compiled mirror's articulation
+        # pass (kept up to date like the planners do)
+        occ = Occupancy(tiles) if trial % 3 == 0 else None
         oracle = RemovableOracle(tiles, cache_size=rng.choice([1, 4, 64]),
-                                 cache_cells=rng.choice([10, 10_000]))
+                                 cache_cells=rng.choice([10, 10_000]),
+                                 occ=occ)
         for _ in range(30):
             oracle.new_step()
             truth = removable_tiles(tiles)
@@ -196,6 +201,9 @@ def test_removable_oracle_matches_tarjan_on_random_walks():
             g = rng.choice(free)
             tiles.add(g)
             oracle.dropped(g)
+            if occ is not None:
+                occ.remove(t)
+                occ.add(g)
 
 
 def test_oracle_and_tarjan_give_the_same_schedule():
