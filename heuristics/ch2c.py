@@ -70,7 +70,8 @@ from collections.abc import Callable, Iterable
 from heapq import heappop, heappush
 from typing import Any
 
-from heuristics.builder import Builder, PlanError, bfs_distances
+from heuristics.builder import Builder, PlanError, bfs_distances, move_op
+from heuristics.grid_kernels import Occupancy
 from instances.config import lockstep_split, ring_groups
 from instances.cost import CostModel
 from instances.geometry import (
@@ -89,6 +90,7 @@ from instances.verify import verify
 __all__ = ["NotTwoScaled", "ch2c", "l1_separated", "reverse_ops"]
 
 STRATEGIES = ("one_by_one", "all_at_once")
+SWEEPS = ("alternate", "same")
 BISECTORS = ("auto", "horizontal", "vertical", "best")
 BASES = ("target-top", "mid", "start-bottom")
 PAIRINGS = ("flow", "seed")
@@ -124,19 +126,23 @@ def _arcs(tiles: set[Cell], p: Cell) -> int:
     return len(ring_groups(tiles, p))
 
 
-def removable(tiles: set[Cell], p: Cell, budget: int = 4096) -> bool:
+def removable(tiles: set[Cell], p: Cell, budget: int = 4096,
+              occ: Occupancy | None = None) -> bool:
     """True only if ``tiles − {p}`` is connected (``tiles`` connected).
 
     A local 3×3 test decides most cases; otherwise lock-step searches run
     from each locally separated neighbour group until all groups meet
     (True) or one is exhausted (False). If the searches exceed ``budget``
-    expansions the answer is a conservative False.
+    expansions the answer is a conservative False. With ``occ`` (a
+    mirror of ``tiles``) the searches run compiled, with the same answer.
     """
     starts = ring_groups(tiles, p)
     if len(starts) == 1:
         return True
     if not starts:
         return False
+    if occ is not None:
+        return bool(occ.lockstep(p, starts, budget))
     return bool(lockstep_split(tiles, p, starts, budget)[0])
 
 
@@ -202,26 +208,21 @@ def _astar(src: Cell, goal: Cell, tiles: set[Cell],
     raise PlanError(f"no walk from {src} to {goal}")
 
 
-_MOVES: dict[Cell, Op] = {}
-
-
-def _move_op(c: Cell) -> Op:
-    op = _MOVES.get(c)
-    if op is None:
-        if len(_MOVES) > 1 << 20:
-            _MOVES.clear()
-        op = _MOVES[c] = Op(MOVE, c[0], c[1])
-    return op
+def _path(b: Builder, src: Cell, goal: Cell, beside: bool) -> list[Cell]:
+    """:func:`_astar` over ``b.tiles``, compiled when ``b`` has a mirror
+    (the same keys and expansion order, hence the same walk)."""
+    occ = b.occ
+    if occ is None:
+        return _astar(src, goal, b.tiles, beside)
+    walk = occ.walk(src, goal, beside)
+    if walk is None:
+        raise PlanError(f"no walk from {src} to {goal}")
+    return [src, *walk]
 
 
 def _emit_path(b: Builder, path: list[Cell]) -> None:
     """Append the moves of a walk (consecutive cells, all tiles)."""
-    ops = b.ops
-    get = _MOVES.get
-    for c in path[1:]:
-        op = get(c)
-        ops.append(op if op is not None else _move_op(c))
-    b.robot = path[-1]
+    b.emit_walk(path[1:])
 
 
 def _straight(a: Cell, c: Cell, tiles: set[Cell]) -> list[Cell] | None:
@@ -247,7 +248,7 @@ def _walk(b: Builder, goal: Cell) -> None:
     if b.robot != goal:
         path = _straight(b.robot, goal, b.tiles)
         if path is None:
-            path = _astar(b.robot, goal, b.tiles, False)
+            path = _path(b, b.robot, goal, False)
         _emit_path(b, path)
 
 
@@ -260,9 +261,9 @@ def _transfer(b: Builder, u: Cell, v: Cell) -> None:
         if off is None:
             raise PlanError(f"robot stranded on {u}")
         b.move(off)
-    _emit_path(b, _astar(b.robot, u, tiles, True))
+    _emit_path(b, _path(b, b.robot, u, True))
     b.pickup(u)
-    _emit_path(b, _astar(b.robot, v, tiles, True))
+    _emit_path(b, _path(b, b.robot, v, True))
     b.dropoff(v)
 
 
@@ -292,7 +293,7 @@ def reverse_ops(start_robot: Cell, ops: Iterable[Op],
     out: list[Op] = []
     for op, rb in zip(reversed(ops), reversed(before), strict=True):
         if op.kind == MOVE:
-            out.append(_move_op(mu(rb)))
+            out.append(move_op(mu(rb)))
         else:
             c = mu((op.x, op.y))
             kind = DROPOFF if op.kind == PICKUP else PICKUP
@@ -395,7 +396,7 @@ def _shift_down(b: Builder, K: set[Cell], d: int, beta: int,
             if yb - 1 < beta or (x, yb - 1) in tiles:
                 raise NotTwoScaled(f"no landing cell below {(x, yb)}")
             top = (x, yt)
-            if not removable(tiles, top):
+            if not removable(tiles, top, occ=b.occ):
                 raise NotTwoScaled(f"run top {top} is a cut tile")
             _walk(b, (x, yt - 1))
             b.pickup(top)
@@ -412,13 +413,25 @@ def _sweep_dir(b: Builder, cells: Iterable[Cell]) -> int:
 
 
 def _phase1_exact(b: Builder, beta: int, strategy: str,
-                  clock: _Clock) -> None:
-    """PHASE_I of §2.5 (segment shifts); raises NotTwoScaled."""
+                  clock: _Clock, sweep: str = "alternate") -> None:
+    """PHASE_I of §2.5 (segment shifts); raises NotTwoScaled.
+
+    ``sweep="alternate"``: each shift visits the columns in the direction
+    opposite to the previous one (the first from the end nearer the
+    robot), so the robot never walks back across the shifted part.
+    ``sweep="same"``: the seed's subroutine ("visits every column ...,
+    moving the topmost tile of each column down") in one fixed direction,
+    the first shift's, for every shift: the robot walks back across the
+    shifted part before each further shift (the seed's account of why
+    all-at-once costs more on a U-shaped start)."""
     tiles = b.tiles
+    same = sweep == "same"
     d = _sweep_dir(b, tiles)
+    d0 = d
     while min(y for _, y in tiles) > beta:
         _shift_down(b, set(tiles), d, beta, clock)
-        d = -d
+        if not same:
+            d = -d
     K: set[Cell] = set()
     while True:
         free = tiles - _grounded(tiles, beta)
@@ -428,9 +441,9 @@ def _phase1_exact(b: Builder, beta: int, strategy: str,
             K = free
         elif not K:
             K = _comp([_nearest_free(b, free)], free)
-        d = _sweep_dir(b, K)
+        d = d0 if same else _sweep_dir(b, K)
         K = _shift_down(b, K, d, beta, clock)
-        K = _shift_down(b, K, -d, beta, clock)
+        K = _shift_down(b, K, d if same else -d, beta, clock)
         if strategy == "one_by_one":
             free = tiles - _grounded(tiles, beta)
             meet = K & free
@@ -492,7 +505,7 @@ class _Growth:
             # Nearest removable tile first (a few), else the farthest.
             order = sorted(dist, key=lambda c: (dist[c], -c[1], c[0]))
             for c in order[1:65]:
-                if removable(tiles, c, 256):
+                if removable(tiles, c, 256, self.b.occ):
                     u = c
                     break
             if u is None:
@@ -595,7 +608,7 @@ class _Growth:
             return False
         for y in reversed(ys[-2:]):
             u = (x, y)
-            if removable(self.tiles, u, 256):
+            if removable(self.tiles, u, 256, self.b.occ):
                 self._do(u, v)
                 return True
         return False
@@ -635,7 +648,7 @@ class _Growth:
         while order:
             c = order.pop()
             if c in tiles and c not in H:
-                if removable(tiles, c, 256):
+                if removable(tiles, c, 256, self.b.occ):
                     u = c
                 break
         if u is None:
@@ -704,7 +717,7 @@ class _Growth:
         skips a move, so the cache can never cause an illegal step."""
         if self.cutc.get(u) == self.epoch:
             return False
-        if removable(self.tiles, u, self.budget):
+        if removable(self.tiles, u, self.budget, self.b.occ):
             return True
         self.cutc[u] = self.epoch
         return False
@@ -777,8 +790,8 @@ class _Growth:
                 for c in self._stands(x):
                     mv = self._local_at(c)
                     if mv is not None:
-                        path = _straight(r, c, tiles) or _astar(
-                            r, c, tiles, False)
+                        path = _straight(r, c, tiles) or _path(
+                            b, r, c, False)
                         self._exec_local(path, *mv)
                         return True
                 stuck[x] = key
@@ -861,12 +874,13 @@ class _Growth:
 
 
 def _phase1(b: Builder, beta: int, strategy: str, exact: str,
-            clock: _Clock, info: dict[str, Any]) -> str:
+            clock: _Clock, info: dict[str, Any],
+            sweep: str = "alternate") -> str:
     """Phase I on the builder's tiles onto row β; returns the path."""
     if exact == "try":
         mark = len(b.ops)
         try:
-            _phase1_exact(b, beta, strategy, clock)
+            _phase1_exact(b, beta, strategy, clock, sweep)
             return "exact"
         except NotTwoScaled as e:
             info["fallback_reason"] = str(e)
@@ -996,7 +1010,7 @@ class _Phase2:
         if all(q in tiles for q in path):
             return path
         self.info["astar_walks"] = self.info.get("astar_walks", 0) + 1
-        return _astar(a, c, tiles, False)
+        return _path(self.b, a, c, False)
 
     def _apply(self, p: Cell, q: Cell) -> None:
         self.clock.check()
@@ -1191,7 +1205,8 @@ class _Phase2:
 # ------------------------------------------------------------ one plan
 def _plan_frame(S: set[Cell], T: set[Cell], r0: Cell, *, overlap: bool,
                 strategy: str, base: str, pairing: str, shift: str,
-                exact: str, clock: _Clock) -> tuple[Builder, dict]:
+                exact: str, clock: _Clock, sweep: str = "alternate"
+                ) -> tuple[Builder, dict]:
     """Plan in the normalised frame; returns the builder and meta."""
     info: dict[str, Any] = {}
     if overlap:
@@ -1207,15 +1222,18 @@ def _plan_frame(S: set[Cell], T: set[Cell], r0: Cell, *, overlap: bool,
         mu = lambda c: (c[0], -c[1])  # noqa: E731
     info["beta"] = beta
     b = Builder(S, r0)
+    b.mirror()  # compiled removability tests and walks
     info_a: dict[str, Any] = {}
-    path_a = _phase1(b, beta, strategy, exact, clock, info_a)
+    path_a = _phase1(b, beta, strategy, exact, clock, info_a, sweep)
     i1 = len(b.ops)
     # Plan B: Phase I on the (mirrored) target, planned only.
     mt = {mu(c) for c in T}
     rt = min(mt, key=_yx)
     bb = Builder(mt, rt)
+    bb.mirror()
     info_b: dict[str, Any] = {}
-    path_b = _phase1(bb, mu((0, beta))[1], strategy, exact, clock, info_b)
+    path_b = _phase1(bb, mu((0, beta))[1], strategy, exact, clock, info_b,
+                     sweep)
     ht = {mu(c) for c in bb.tiles}
     p2: dict[str, Any] = {}
     ph2 = _Phase2(b, beta, ht, clock, p2)
@@ -1311,13 +1329,19 @@ def ch2c(instance: Instance, *, cost: CostModel,
          strategy: str = "one_by_one", bisector: str = "auto",
          base: str = "target-top", pairing: str = "flow",
          shift: str = "auto", exact: str = "try", self_check: bool = False,
-         **params: Any) -> Result:
+         sweep: str = "alternate", **params: Any) -> Result:
     """CH2C (Configuration → Histogram → Configuration), Becker et al.
 
     Parameters
     ----------
     instance : Instance
-        Any connected start and target with ``n >= 2`` (no obstacles).
+        Any connected start and target with ``n >= 2``. With obstacles
+        the plans of every orientation (axis and side) and base row are
+        tried in order of preference; the first whose drops all avoid the
+        obstacles is kept (under ``bisector="best"`` the cheapest of
+        those); if there is none the result is ``failed`` with reason
+        ``obstacle_in_histogram_area`` (``meta["blocked"]``: each plan
+        and its first drop on an obstacle).
     cost : CostModel
         Used to compare candidates under ``bisector="best"`` and to report.
     time_limit : float, optional
@@ -1327,6 +1351,10 @@ def ch2c(instance: Instance, *, cost: CostModel,
     strategy : {"one_by_one", "all_at_once"}
         Free components are lowered one by one (Becker et al.) or all
         together; only the empty moves should differ.
+    sweep : {"alternate", "same"}
+        Column order of the exact path's segment shifts: alternating
+        direction (default), or the seed's one fixed direction (the robot
+        walks back before each shift). S-growth is unaffected.
     bisector : {"auto", "horizontal", "vertical", "best"}
         Axis for two bisectors: ``auto`` takes the horizontal one when the
         vertical box gap is at most the horizontal one (the seed's rule);
@@ -1360,9 +1388,9 @@ def ch2c(instance: Instance, *, cost: CostModel,
         ``guarantee``. The fallback carries no approximation guarantee.
     """
     opts = {"strategy": strategy, "base": base, "pairing": pairing,
-            "shift": shift, "exact": exact}
+            "shift": shift, "exact": exact, "sweep": sweep}
     for name, value, allowed in (
-            ("strategy", strategy, STRATEGIES),
+            ("strategy", strategy, STRATEGIES), ("sweep", sweep, SWEEPS),
             ("bisector", bisector, BISECTORS), ("base", base, BASES),
             ("pairing", pairing, PAIRINGS), ("shift", shift, SHIFTS),
             ("exact", exact, EXACT)):
@@ -1374,19 +1402,17 @@ def ch2c(instance: Instance, *, cost: CostModel,
     all_params = dict(opts, bisector=bisector, seed=seed,
                       self_check=self_check)
     name = instance.name
-    if instance.obstacles:
-        return Result("ch2c", name, Status.FAILED, params=all_params,
-                      meta={"reason": "ch2c does not support obstacles"})
     if instance.n < 2:
         return Result("ch2c", name, Status.FAILED, params=all_params,
                       meta={"reason": "ch2c needs n >= 2"})
     clock = _Clock(time_limit)
     case, choices, vgap, hgap = _case(instance.start, instance.target)
     forced_unavailable = False
+    obstacles = instance.obstacles
     if case == "overlap":
         cands = [("overlap", s) for s in
                  ((_SIG_BELOW, _SIG_ABOVE, _SIG_LEFT, _SIG_RIGHT)
-                  if bisector == "best" else (_SIG_BELOW,))]
+                  if bisector == "best" or obstacles else (_SIG_BELOW,))]
     elif bisector == "best":
         cands = choices
     else:
@@ -1398,29 +1424,58 @@ def ch2c(instance: Instance, *, cost: CostModel,
             if want not in [c[0] for c in choices]:
                 want = choices[0][0]
         cands = [c for c in choices if c[0] == want]
+        if obstacles:  # the other axis too, after the preferred one
+            cands += [c for c in choices if c[0] != want]
+    # With obstacles: every orientation, then every base row, in order of
+    # preference; a plan is kept only if no drop lands on an obstacle
+    # (tiles sit only on cells dropped onto or on S, and S avoids O).
+    bases = ([base] + [x for x in BASES if x != base]
+             if obstacles and case != "overlap" else [base])
+    plans = [(axis, sig, bs) for axis, sig in cands for bs in bases]
+    compare = bisector == "best" and len(cands) > 1
     best = None
     tried = []
+    blocked: list[list[Any]] = []
     try:
-        for axis, sig in cands:
-            sched, info = _run_one(instance, sig, case == "overlap", opts,
+        for axis, sig, bs in plans:
+            o = opts if bs == base else dict(opts, base=bs)
+            sched, info = _run_one(instance, sig, case == "overlap", o,
                                    clock)
+            if obstacles:
+                hit = next((op.cell for op in sched.operations
+                            if op.kind == DROPOFF and op.cell in obstacles),
+                           None)
+                if hit is not None:
+                    blocked.append([axis, sig, bs, list(hit)])
+                    continue
             c_val = None
-            if self_check or len(cands) > 1:
+            if self_check or compare:
                 v = verify(instance, sched, cost)
                 if not v.ok:
                     raise PlanError(f"internal: invalid schedule "
                                     f"(op {v.index}: {v.reason})")
                 c_val = v.cost
             info["axis"] = axis
+            info["base"] = bs
             tried.append([axis, sig, c_val])
             if best is None or (c_val is not None and c_val < best[0]):
                 best = (c_val, sched, info)
+            if obstacles and not compare:
+                break
     except _Timeout:
         return Result("ch2c", name, Status.TIMEOUT, params=all_params,
                       meta={"reason": "time limit reached", "case": case})
     except PlanError as e:
         return Result("ch2c", name, Status.FAILED, params=all_params,
                       meta={"reason": f"planner error: {e}", "case": case})
+    if best is None:
+        return Result(
+            "ch2c", name, Status.FAILED, params=all_params,
+            meta={"reason": "obstacle_in_histogram_area",
+                  "detail": "every orientation and base row of the "
+                            "histograms puts a tile on an obstacle",
+                  "case": case,
+                  "blocked": blocked})
     _, sched, info = best
     fb = [ph for ph, key in (("I", "path_I"), ("III", "path_III"))
           if info[key] == "fallback"]
@@ -1440,6 +1495,8 @@ def ch2c(instance: Instance, *, cost: CostModel,
     }
     if len(tried) > 1:
         meta["tried"] = tried
+    if obstacles:
+        meta["obstacles"] = {"base": info["base"], "blocked": blocked}
     if forced_unavailable:
         meta["bisector_requested"] = bisector  # not a separating axis
     if "l1_matching" in info:

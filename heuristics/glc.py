@@ -36,20 +36,19 @@ reachable from ``S`` in the free grid; otherwise no schedule
 exists (the tiles always lie in one free component) and the result is
 ``infeasible``.
 
-Cost per transfer: removability from :class:`heuristics.local.
-RemovableOracle` (ring test, cached cut witnesses, lock-step searches,
-and an O(n) Tarjan pass only when those get expensive; ``removal=
-"tarjan"`` forces one pass per transfer and yields the same schedule), a
-vectorised or KD-tree closest-pair query over the incrementally kept
-``C∖K``, and A* walks. The bridge phase (``d₀`` transfers) uses one
-Tarjan pass per transfer.
+Cost per transfer: one compiled articulation pass over an occupancy
+mirror of the tiles (:meth:`heuristics.grid_kernels.Occupancy.cut_mask`;
+``removal="tarjan"`` uses an interpreted Tarjan pass and yields the same
+schedule), the distances from ``C∖K`` to ``N`` kept as lower bounds that
+are made exact only where they reach the minimum, compiled carry-cost
+and walk searches. The bridge phase (``d₀`` transfers) uses one Tarjan
+pass per transfer.
 """
 
 from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -115,6 +114,16 @@ def _pairs_min_d(ls: list[Cell], gs: list[Cell]) -> list[tuple[Cell, Cell]]:
     return out
 
 
+def _nearest_dist(ra: np.ndarray, ga: np.ndarray) -> np.ndarray:
+    """Manhattan distance from each row of ``ra`` to the nearest of
+    ``ga`` (numpy broadcast when small, a KD-tree otherwise)."""
+    if len(ra) * len(ga) <= _BROADCAST_MAX:
+        return np.abs(ra[:, None, :] - ga[None, :, :]).sum(axis=2).min(
+            axis=1)
+    d, _ = cKDTree(ga).query(ra, k=1, p=1)
+    return d
+
+
 class GLCPlanner:
     """GLC as a stepper over a :class:`Builder` (used by MWPMexpand's
     fallback and by RRT*'s steering).
@@ -130,9 +139,10 @@ class GLCPlanner:
         How many minimal-distance pairs get the carry-cost tie-break.
     removal : {"oracle", "tarjan"}
         How removability is decided (same answers, hence the same
-        schedule): :class:`heuristics.local.RemovableOracle`, or one
-        Tarjan pass per transfer. The planner must own ``b`` while it
-        runs (the oracle tracks every pickup and drop).
+        schedule): one compiled articulation pass on the planner's
+        occupancy mirror per transfer (``"oracle"``), or one interpreted
+        Tarjan pass. The planner must own ``b`` while it runs (its
+        mirror tracks every pickup and drop).
     """
 
     def __init__(self, b: Builder, target: frozenset[Cell],
@@ -154,9 +164,9 @@ class GLCPlanner:
         self.rest: CellArray | None = None
         if removal not in ("oracle", "tarjan"):
             raise ValueError("removal must be 'oracle' or 'tarjan'")
-        self.oracle = (RemovableOracle(b.tiles) if removal == "oracle"
-                       else None)
-        self.occ = Occupancy(b.tiles)  # compiled carry-cost tie-break
+        self.occ = Occupancy(b.tiles)  # compiled walks, carry costs, cuts
+        self.oracle = (RemovableOracle(b.tiles, occ=self.occ)
+                       if removal == "oracle" else None)
 
     # ------------------------------------------------------------ state
     def done(self) -> bool:
@@ -180,6 +190,14 @@ class GLCPlanner:
                   if nb in self.target and nb not in b.tiles}
         self.rest = CellArray(sorted(b.tiles - self.K, key=yx),
                               len(b.tiles))
+        # dd[i]: Manhattan distance from rest's i-th cell to the nearest
+        # cell of N — exact where stale[i] is False, else a lower bound
+        # (N lost that tile's nearest cell), made exact when needed.
+        self.dd = np.full(len(self.rest.arr), np.inf)
+        self.stale = np.zeros(len(self.rest.arr), dtype=bool)
+        if len(self.rest) and self.N:
+            self.dd[:len(self.rest)] = _nearest_dist(
+                self.rest.view(), np.asarray(sorted(self.N), dtype=np.int64))
 
     # ------------------------------------------------------------ steps
     def step(self) -> bool:
@@ -253,37 +271,29 @@ class GLCPlanner:
         gs = sorted(self.N, key=yx)
         ga = np.asarray(gs, dtype=np.int64)
         ra = rest.view()
-        if len(ra) * len(ga) <= _BROADCAST_MAX:
-            d = np.abs(ra[:, None, :] - ga[None, :, :]).sum(axis=2).min(
-                axis=1)
-        else:
-            d, _ = cKDTree(ga).query(ra, k=1, p=1)
-        order = np.argsort(d, kind="stable")
-        is_rem = self._removal_test()
-        level = None
-        ts: list[Cell] = []
-        for idx in order.tolist():
-            if level is not None and d[idx] > level:
-                break
-            t = rest.cell(idx)
-            if is_rem(t):
-                level = d[idx]
-                ts.append(t)
+        ts, level = self._removable_nearest(ra, ga)
         if not ts:
             raise Stuck("no_removable_tile", "every tile outside K is cut")
-        pairs = []
-        for t in ts:
-            dt = np.abs(ga - np.asarray(t)).sum(axis=1)
-            pairs.extend((t, gs[j]) for j in np.nonzero(dt == level)[0])
+        # The pairs at distance `level` in (y, x) order of g, then t; only
+        # the first carry_candidates of them are looked at.
+        ts.sort(key=yx)
+        ta = np.asarray(ts, dtype=np.int64)
+        hit = np.abs(ga[:, None, :] - ta[None, :, :]).sum(axis=2) == level
+        jj, ii = np.nonzero(hit)
+        pairs = [(ts[i], gs[j]) for j, i in
+                 zip(jj[:self.kc].tolist(), ii[:self.kc].tolist(),
+                     strict=True)]
         t, g = self._choose(pairs)
         self._transfer(t, g)
-        rest.remove(t)
+        self._rest_remove(t)
         self.transfers += 1
         # K grows by g and every overlap component that g now touches.
         target = self.target
         tiles = b.tiles
+        N = self.N
         K.add(g)
-        self.N.discard(g)
+        N.discard(g)
+        added = []
         queue = deque([g])
         while queue:
             c = queue.popleft()
@@ -292,28 +302,69 @@ class GLCPlanner:
                     if nb in tiles:
                         if nb not in K:
                             K.add(nb)
-                            rest.remove(nb)
+                            self._rest_remove(nb)
                             queue.append(nb)
-                    else:
-                        self.N.add(nb)
+                    elif nb not in N:
+                        N.add(nb)
+                        added.append(nb)
+        self._update_dd(g, added)
+
+    def _rest_remove(self, c: Cell) -> None:
+        rest = self.rest
+        i, last = rest.pos[c], rest.size - 1
+        self.dd[i] = self.dd[last]
+        self.stale[i] = self.stale[last]
+        rest.remove(c)
+
+    def _update_dd(self, gone: Cell, added: list[Cell]) -> None:
+        """Keep ``dd`` valid after N lost ``gone`` and gained ``added``:
+        a distance can grow only where ``gone`` was a nearest cell (those
+        become stale lower bounds), and shrinks to the new cells."""
+        m = len(self.rest)
+        if not m:
+            return
+        ra = self.rest.view()
+        d = self.dd[:m]
+        self.stale[:m] |= d == np.abs(ra - np.asarray(gone)).sum(axis=1)
+        for c in added:
+            np.minimum(d, np.abs(ra - np.asarray(c)).sum(axis=1), out=d)
+
+    def _removable_nearest(self, ra: np.ndarray, ga: np.ndarray
+                           ) -> tuple[list[Cell], float | None]:
+        """The removable tiles of ``ra`` (= C∖K) nearest to ``ga`` (= N)
+        and their distance. Removability: one compiled articulation pass
+        (the oracle), or one Tarjan pass (``removal="tarjan"``); the
+        distances: ``dd``, whose stale lower bounds are made exact only
+        for the tiles that reach the minimum (exactly the minimum of the
+        exact distances, as every bound is at most its distance)."""
+        m = len(ra)
+        if self.oracle is not None:
+            occ = self.occ
+            self.oracle.stats["tarjan"] += 1
+            cut = occ.cut_mask()
+            rem = cut[ra[:, 0] - occ.x0, ra[:, 1] - occ.y0] == 0
+        else:
+            ok = removable(self.b.tiles)
+            rem = np.fromiter((c in ok for c in map(tuple, ra.tolist())),
+                              dtype=bool, count=m)
+        idx = np.nonzero(rem)[0]
+        if not idx.size:
+            return [], None
+        dd, stale = self.dd, self.stale
+        while True:
+            dr = dd[idx]
+            level = dr.min()
+            at = idx[dr == level]
+            st = at[stale[at]]
+            if not st.size:
+                break
+            dd[st] = _nearest_dist(ra[st], ga)
+            stale[st] = False
+        ts = [(int(x), int(y)) for x, y in ra[at].tolist()]
+        return ts, level
 
     def _transfer(self, t: Cell, g: Cell) -> None:
         transfer(self.b, t, g, self.oracle, self.occ)
-
-    def _removal_test(self) -> Callable[[Cell], bool]:
-        """Exact removability for this step: the oracle, or one Tarjan
-        pass computed on first use (``removal="tarjan"``)."""
-        if self.oracle is not None:
-            self.oracle.new_step()
-            return self.oracle.is_removable
-        cache: list[set[Cell]] = []
-
-        def test(t: Cell) -> bool:
-            if not cache:
-                cache.append(removable(self.b.tiles))
-            return t in cache[0]
-
-        return test
 
 
 def glc(instance: Instance, *, cost: CostModel,

@@ -31,6 +31,7 @@ from scipy.optimize import linear_sum_assignment
 from heuristics.builder import PlanError
 from instances.config import lockstep_split, ring_groups
 from instances.geometry import Cell, manhattan, neighbours
+from instances.jit import njit
 from instances.schedule import DROPOFF, PICKUP, Op
 
 if TYPE_CHECKING:
@@ -245,6 +246,15 @@ class IncrementalAssignment:
 
     def _augment(self, cur: int) -> None:
         self.augmentations += 1
+        ok = _augment_kernel(self.c, self.u, self.v, self.col4row,
+                             self.row4col, self.col_alive, cur)
+        if not ok:
+            raise ValueError("no perfect matching")
+
+    def _augment_numpy(self, cur: int) -> None:
+        """:meth:`_augment` in numpy (the reference the compiled kernel
+        is tested against: same arithmetic, same ties)."""
+        self.augmentations += 1
         k = self.k
         spc = np.full(k, INF)
         path = np.full(k, -1, dtype=np.int64)
@@ -287,6 +297,76 @@ class IncrementalAssignment:
             self.col4row[i], j = j, int(self.col4row[i])
             if i == cur:
                 break
+
+
+@njit(cache=True)
+def _augment_kernel(c: np.ndarray, u: np.ndarray, v: np.ndarray,
+                    col4row: np.ndarray, row4col: np.ndarray,
+                    col_alive: np.ndarray, cur: int) -> bool:
+    """:meth:`IncrementalAssignment._augment_numpy`, compiled: the same
+    shortest augmenting path from row ``cur`` (the same floating-point
+    expressions in the same order, the first minimal column, preferring
+    the first free one among ties), the same dual update. Updates
+    ``u, v, col4row, row4col`` in place; False when no column is
+    reachable (no perfect matching)."""
+    k = c.shape[0]
+    spc = np.full(k, np.inf)
+    path = np.full(k, -1, dtype=np.int64)
+    remaining = col_alive.copy()
+    sc = np.zeros(k, dtype=np.bool_)
+    sr = np.empty(k + 1, dtype=np.int64)
+    nsr = 0
+    min_val = 0.0
+    i = cur
+    sink = -1
+    while sink < 0:
+        sr[nsr] = i
+        nsr += 1
+        ui = u[i]
+        best = np.inf
+        jbest = -1
+        jfree = -1
+        for j in range(k):
+            if not remaining[j]:
+                continue
+            r = min_val + c[i, j] - ui - v[j]
+            if r < spc[j]:
+                spc[j] = r
+                path[j] = i
+            val = spc[j]
+            if val < best:
+                best = val
+                jbest = j
+                jfree = j if row4col[j] < 0 else -1
+            elif val == best and jfree < 0 and row4col[j] < 0:
+                jfree = j
+        if jbest < 0 or best == np.inf:
+            return False
+        min_val = best
+        j = jfree if jfree >= 0 else jbest
+        sc[j] = True
+        remaining[j] = False
+        if row4col[j] < 0:
+            sink = j
+        else:
+            i = row4col[j]
+    u[cur] += min_val
+    for q in range(1, nsr):
+        i = sr[q]
+        u[i] += min_val - spc[col4row[i]]
+    for j in range(k):
+        if sc[j]:
+            v[j] -= min_val - spc[j]
+    j = sink
+    while True:
+        i = path[j]
+        row4col[j] = i
+        nj = col4row[i]
+        col4row[i] = j
+        j = nj
+        if i == cur:
+            break
+    return True
 
 
 # ---------------------------------------------------------------- stats
@@ -384,8 +464,7 @@ def walk_next_to(b: Builder, c: Cell, occ: Occupancy | None = None
         walk = occ.walk(r, c)
         if walk is None:
             raise PlanError(f"no walk from {r} to a tile next to {c}")
-        for cell in walk:
-            b.move(cell)
+        b.emit_walk(walk)
         return
     parent: dict[Cell, Cell | None] = {r: None}
     best = {r: 0}
@@ -475,11 +554,19 @@ class RemovableOracle:
     ``tiles`` is the planner's live tile set; call :meth:`new_step` before
     the queries of a step and :meth:`picked`/:meth:`dropped` after every
     pickup and drop.
+
+    With ``occ`` (a :class:`heuristics.grid_kernels.Occupancy` mirror of
+    ``tiles`` that the planner keeps up to date) steps 2–4 are replaced by
+    one compiled articulation pass per step (:meth:`Occupancy.cut_mask`,
+    O(n) at tens of nanoseconds a tile, cheaper than the interpreted
+    lock-step searches it replaces); the answers are the same.
     """
 
     def __init__(self, tiles: set[Cell], cache_size: int = 256,
-                 cache_cells: int | None = None):
+                 cache_cells: int | None = None,
+                 occ: Occupancy | None = None):
         self.tiles = tiles
+        self.occ = occ
         self.cache_size = cache_size
         self.cache_cells = (cache_cells if cache_cells is not None
                             else 32 * len(tiles) + 4096)
@@ -487,6 +574,7 @@ class RemovableOracle:
         self._cut: set[Cell] | None = None
         self.work = 0
         self.stats = {"ring": 0, "witness": 0, "lockstep": 0, "tarjan": 0}
+        self._cut_version = -1
 
     def new_step(self) -> None:
         self._cut = None
@@ -503,6 +591,11 @@ class RemovableOracle:
         if len(reps) <= 1:
             self.stats["ring"] += 1
             return True
+        if self.occ is not None:
+            if self._cut_version != self.occ.version:
+                self.stats["tarjan"] += 1
+                self._cut_version = self.occ.version
+            return not self.occ.is_cut(t)
         w = self.wit.pop(t, None)
         if w is not None:  # hit: move to the back (least recently used out)
             self.wit[t] = w
@@ -537,6 +630,8 @@ class RemovableOracle:
     def picked(self, p: Cell) -> None:
         """Call after a pickup at ``p`` (``p`` already left ``tiles``)."""
         self._cut = None
+        if not self.wit:
+            return
         n = len(self.tiles)
         dead = []
         for v, w in self.wit.items():
@@ -554,6 +649,8 @@ class RemovableOracle:
     def dropped(self, g: Cell) -> None:
         """Call after a drop at ``g`` (``g`` already in ``tiles``)."""
         self._cut = None
+        if not self.wit:
+            return
         tiles = self.tiles
         x, y = g
         nbs = [c for c in ((x + 1, y), (x, y + 1), (x - 1, y), (x, y - 1))

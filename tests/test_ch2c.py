@@ -154,7 +154,8 @@ def test_obstacles_and_bad_options():
     inst = Instance(frozenset({(0, 0), (1, 0)}), frozenset({(0, 3),
                                                           (0, 4)}),
                     obstacles=frozenset({(5, 5)}))
-    assert solve(inst, "ch2c").status == Status.FAILED
+    r = _solve(inst)  # the obstacle is far from every plan's drops
+    assert verify(inst, r.schedule).ok
     plain = Instance(inst.start, inst.target)
     with pytest.raises(ValueError):
         solve(plain, "ch2c", strategy="sideways")
@@ -285,6 +286,58 @@ def test_strategies_same_displacement_on_two_scaled():
                 == b.counters["tile_displacement"])
 
 
+def test_same_sweep_verifies_and_changes_only_empty_moves():
+    """sweep="same" (the seed's fixed-direction shifts) gives verified
+    schedules; on the exact path only the walking differs, and on the
+    goblet it makes the robot walk back (more empty moves)."""
+    rng = random.Random(15)
+    exact = 0
+    for _ in range(12):
+        inst = _two_scaled_separated(rng, 2, 10)
+        a = _solve(inst)
+        b = _solve(inst, sweep="same")
+        assert b.params["sweep"] == "same"
+        assert verify(inst, b.schedule).ok
+        if a.meta["ch2c_path"] == b.meta["ch2c_path"] == "exact":
+            exact += 1
+            for k in ("move_loaded", "pickup", "dropoff",
+                      "tile_displacement"):
+                assert a.counters[k] == b.counters[k], k
+    assert exact >= 6
+    inst = _goblet()
+    for strategy in ("one_by_one", "all_at_once"):
+        a = _solve(inst, strategy=strategy, base="start-bottom")
+        b = _solve(inst, strategy=strategy, base="start-bottom",
+                   sweep="same")
+        assert (b.meta["phases"]["I"]["move_empty"]
+                > a.meta["phases"]["I"]["move_empty"]), strategy
+    with pytest.raises(ValueError, match="sweep"):
+        solve(inst, "ch2c", sweep="sideways")
+
+
+def test_sweep_reaches_the_cli(tmp_path, capsys):
+    import json
+
+    from experiments.cli import main
+    from instances.io import write_instance
+
+    path = tmp_path / "g.json"
+    write_instance(path, _goblet())
+    out = tmp_path / "s.json"
+    assert main(["solve", str(path), "-a", "ch2c", "--param", "sweep=same",
+                 "-o", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["params"]["sweep"] == "same"
+    out2 = tmp_path / "s2.json"
+    assert main(["solve", str(path), "-a", "ch2c", "-o", str(out2)]) == 0
+    assert json.loads(out2.read_text())["params"]["sweep"] == "alternate"
+    assert d["operations"] != json.loads(out2.read_text())["operations"]
+    assert main(["solve", str(path), "-a", "ch2c", "--param",
+                 "sweep=diagonal", "-o", str(tmp_path / "x.json")]) == 2
+    assert not (tmp_path / "x.json").exists()
+    capsys.readouterr()
+
+
 # ------------------------------------------------------------ bisectors
 def test_bisector_choice_and_best():
     rng = random.Random(6)
@@ -374,3 +427,42 @@ def test_large_gap_and_far_offsets():
         t = shift(random_polyomino(len(s), rng), rng.randint(-40, 40),
                   -rng.randint(40, 80))
         _solve(Instance(frozenset(s), frozenset(t)))
+
+
+# ------------------------------------------------------------ obstacles
+def _ell_pair(obstacles) -> Instance:
+    """A 2-scaled L above a 2-scaled bar (horizontal bisector only)."""
+    return Instance(frozenset(scale_cells({(0, 5), (1, 5), (1, 6)})),
+                    frozenset(scale_cells({(0, 0), (1, 0), (2, 0)})),
+                    obstacles=frozenset(obstacles), name="ell-pair")
+
+
+def test_obstacles_clear_of_the_histograms_solve():
+    for obst in ([(40, 40)], [(-3, 3), (9, -2), (2, 14)]):
+        inst = _ell_pair(obst)
+        r = _solve(inst)
+        assert verify(inst, r.schedule).ok
+        assert r.meta["obstacles"] == {"base": "target-top", "blocked": []}
+
+
+def test_obstacle_in_the_preferred_area_picks_another_base():
+    # (4, 7) is dropped onto with base start-bottom only.
+    inst = _ell_pair([(4, 7)])
+    r = _solve(inst, base="start-bottom")
+    assert verify(inst, r.schedule).ok
+    assert r.meta["obstacles"]["base"] != "start-bottom"
+    blocked = r.meta["obstacles"]["blocked"]
+    assert [b[2] for b in blocked] == ["start-bottom"]
+    assert blocked[0][3] == [4, 7]
+    assert not any(op.kind == "dropoff" and op.cell == (4, 7)
+                   for op in r.schedule.operations)
+
+
+def test_obstacle_in_the_way_fails_cleanly():
+    inst = _ell_pair([(0, 3)])  # every plan lowers column 0 through it
+    r = solve(inst, "ch2c")
+    assert r.status == Status.FAILED and r.schedule is None
+    assert r.meta["reason"] == "obstacle_in_histogram_area"
+    assert len(r.meta["blocked"]) == 3  # one axis, three base rows
+    r = solve(inst, "ch2c", bisector="best")
+    assert r.status == Status.FAILED and r.schedule is None
