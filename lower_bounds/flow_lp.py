@@ -94,8 +94,12 @@ _DIRS = ((1, 0), (-1, 0), (0, 1), (0, -1))
 _OPP = (1, 0, 3, 2)
 #: Inputs with more region cells than this are declined.
 MAX_CELLS = 400
-#: Seconds HiGHS may take; an unfinished LP gives no bound (``None``).
-TIME_LIMIT = 5.0
+#: Seconds HiGHS may take (all cut rounds); an unfinished first LP gives
+#: no bound (``None``), an unfinished cut round the last round's value.
+#: Generous, so that the value does not depend on the machine's load (the
+#: LPs up to :data:`MAX_CELLS` cells take 0.05–3 s with their cuts);
+#: callers with a budget pass their own (``all_bounds(time_limit=)``).
+TIME_LIMIT = 20.0
 
 
 class _Rows:
