@@ -4,25 +4,22 @@ algorithm's schedule needs on the robot (MODEL.md §2).
 Usage::
 
     python benchmarks/bench_bille.py [--first 20] [--sets boxy snakey]
-        [--settings default front no-assist] [--planner-time 3]
+        [--settings default front no-assist] [--planner-time S]
         [--no-planner] [--tiny] [--out rows.jsonl]
+    python benchmarks/bench_bille.py --rebound rows.jsonl
     python benchmarks/bench_bille.py --cli-timing
 
 For the first ``--first`` instances of each bundled set
-(``instances/data/*.jsonl``) and each rule setting (``default``: reach
-sides + assists; ``front``: ``--reach front``; ``no-assist``:
-``--no-assist``), the abstract schedules of ``ch2c``, ``glc`` and ``mwpm``
-(:func:`solvers.registry.solve`, 10 s limit) are converted exactly
-(:func:`instances.bille.convert`) and the gait planner
-(:func:`heuristics.bille_plan.bille_plan`, ``--planner-time`` s) is run.
-Every gait schedule is replayed by :func:`instances.bille.verify_gait`
-(a failed replay aborts the run). Per (setting, algorithm): solved share,
-mean primitives, assists and hard locations, gait ÷ abstract makespan
-(the abstract makespan of the same algorithm's schedule; for the planner,
-of the abstract schedule of its trips), gait cost ÷ gait bound
-(:func:`lower_bounds.gait.gait_lower_bound`) and seconds per instance
-(abstract run + conversion, or planner). ``glc+plan`` is what
-``solve -a glc --robot bille`` returns: the cheaper of the two.
+(``instances/data/*.jsonl``) and each rule setting, the study of
+:mod:`experiments.study_bille` (the one ``tilemover reproduce`` runs):
+``ch2c``, ``glc``, ``mwpm`` converted exactly and the gait planner
+(``solve -a glc --robot bille``, its default 10 s budget unless
+``--planner-time``), every gait schedule replayed. Per set, then over all
+sets: solved share, mean primitives, assists and hard locations, gait ÷
+abstract makespan, gait cost ÷ gait bound, seconds per instance (mean and
+max). ``--out`` keeps the rows (resumable: complete instances are
+skipped); ``--rebound FILE`` recomputes the gait bound of FILE's rows
+(after a bound change) and prints the tables again.
 """
 
 from __future__ import annotations
@@ -31,132 +28,24 @@ import argparse
 import json
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from heuristics.bille_plan import bille_plan  # noqa: E402
-from instances.bille import BilleRules, convert, verify_gait  # noqa: E402
+from experiments.study_bille import (  # noqa: E402
+    ALGORITHMS,
+    SETTINGS,
+    read_rows,
+    rebound,
+    study,
+    text_table,
+)
+from instances.bille import convert  # noqa: E402
 from instances.io import read_instances  # noqa: E402
-from instances.result import Status  # noqa: E402
 from lower_bounds.gait import gait_lower_bound  # noqa: E402
-
-ALGS = ("ch2c", "glc", "mwpm")
-SETTINGS = {
-    "default": BilleRules(),
-    "front": BilleRules(reach="front"),
-    "no-assist": BilleRules(assist=False),
-}
-
-
-def _mean(xs):
-    return statistics.mean(xs) if xs else float("nan")
-
-
-def _abstract_cost_of_trips(inst, trips) -> int | None:
-    from solvers.bille_solve import _abstract_for_trips
-
-    s = _abstract_for_trips(inst, trips)
-    return None if s is None else len(s)
-
-
-def run_instance(inst, settings, planner_time: float | None) -> list[dict]:
-    """One row per (setting, algorithm) for ``inst``."""
-    from solvers.registry import solve
-
-    rows = []
-    bounds = {k: gait_lower_bound(inst, r) for k, r in settings.items()}
-    for alg in ALGS:
-        t = time.perf_counter()
-        try:
-            res = solve(inst, alg, time_limit=10)
-        except Exception as e:  # report, do not stop the table
-            res = None
-            why = f"{type(e).__name__}"
-        dt_abs = time.perf_counter() - t
-        for name, rules in settings.items():
-            row = {"instance": inst.name, "n": inst.n, "setting": name,
-                   "alg": alg, "ok": False, "abstract_s": dt_abs}
-            if res is None or res.schedule is None:
-                row["why"] = why if res is None else f"abstract {res.status}"
-                rows.append(row)
-                continue
-            t = time.perf_counter()
-            c = convert(inst, res.schedule, rules)
-            row["convert_s"] = time.perf_counter() - t
-            row["s"] = dt_abs + row["convert_s"]
-            if not c.ok:
-                row["why"] = f"convert {c.rule}"
-                rows.append(row)
-                continue
-            _fill(row, inst, c.start, c.primitives, rules,
-                  len(res.schedule), bounds[name])
-            rows.append(row)
-    if planner_time is None:
-        return rows
-    for name, rules in settings.items():
-        row = {"instance": inst.name, "n": inst.n, "setting": name,
-               "alg": "planner", "ok": False}
-        p = bille_plan(inst, rules=rules, time_limit=planner_time)
-        row["s"] = p.runtime_s
-        if p.status != Status.FEASIBLE:
-            row["why"] = str(p.meta.get("reason", p.status))[:40]
-            rows.append(row)
-            continue
-        _fill(row, inst, p.start, p.primitives, rules,
-              _abstract_cost_of_trips(inst, p.trips), bounds[name])
-        rows.append(row)
-    return rows
-
-
-def _fill(row, inst, start, prims, rules, abstract, bound) -> None:
-    v = verify_gait(inst, start.back, start.front, prims, rules)
-    if not v.ok:
-        raise SystemExit(f"{inst.name} {row['alg']} {row['setting']}: "
-                         f"gait replay failed at {v.index}: {v.reason}")
-    row.update(ok=True, primitives=v.counters["primitives"],
-               assists=v.assists, hard=v.hard_locations,
-               gait=v.gait_makespan, abstract=abstract, bound=bound)
-
-
-def best_glc(rows: list[dict]) -> list[dict]:
-    """``glc+plan`` rows: the cheaper of converted GLC and the planner."""
-    out = []
-    by = {(r["instance"], r["setting"], r["alg"]): r for r in rows}
-    for (inst, setting, alg), r in list(by.items()):
-        if alg != "glc":
-            continue
-        p = by.get((inst, setting, "planner"))
-        cands = [x for x in (r, p) if x is not None and x["ok"]]
-        best = min(cands, key=lambda x: x["gait"]) if cands else r
-        b = dict(best, alg="glc+plan")
-        b["s"] = r.get("s", 0) + (p.get("s", 0) if p else 0)
-        out.append(b)
-    return out
-
-
-def table(rows: list[dict]) -> None:
-    print(f"{'setting':10} {'algorithm':9} {'solved':>8} {'prims':>8} "
-          f"{'assists':>7} {'hard':>6} {'gait/abs':>8} {'gait/LB':>7} "
-          f"{'s/inst':>6}")
-    settings = list(dict.fromkeys(r["setting"] for r in rows))
-    algs = list(dict.fromkeys(r["alg"] for r in rows))
-    for s in settings:
-        for a in algs:
-            sel = [r for r in rows if r["setting"] == s and r["alg"] == a]
-            if not sel:
-                continue
-            ok = [r for r in sel if r["ok"]]
-            ratio = [r["gait"] / r["abstract"] for r in ok if r["abstract"]]
-            gap = [r["gait"] / r["bound"] for r in ok if r["bound"]]
-            print(f"{s:10} {a:9} {len(ok):3}/{len(sel):<4} "
-                  f"{_mean([r['primitives'] for r in ok]):8.1f} "
-                  f"{_mean([r['assists'] for r in ok]):7.2f} "
-                  f"{_mean([r['hard'] for r in ok]):6.1f} "
-                  f"{_mean(ratio):8.3f} {_mean(gap):7.2f} "
-                  f"{_mean([r.get('s', 0) for r in sel]):6.2f}")
 
 
 def tiny_exact(count: int = 10) -> None:
@@ -191,7 +80,6 @@ def cli_timing(paths, limit: float = 10.0) -> None:
     fresh process each, start-up and loading included) on two instances
     with 32 ≤ n ≤ 100 per set, with and without assists."""
     import subprocess
-    import tempfile
 
     print(f"\n== solve -a glc --robot bille --time-limit {limit:g}: wall "
           "time per command")
@@ -217,17 +105,34 @@ def cli_timing(paths, limit: float = 10.0) -> None:
                       f"{d['meta'].get('planner', '')}")
 
 
+def _print_tables(rows, n_first: int) -> None:
+    sets = list(dict.fromkeys(r["set"] for r in rows))
+    for s in sets:
+        sel = [r for r in rows if r["set"] == s]
+        ns = sorted({(r["index"], r["n"]) for r in sel})
+        ns = [n for _, n in ns]
+        print(f"\n== {s}: first {len(ns)} instances, n {min(ns)}-{max(ns)} "
+              f"(mean {statistics.fmean(ns):.0f})")
+        print(text_table(sel))
+    if len(sets) > 1:
+        print(f"\n== all sets ({len(sets)} x first {n_first})")
+        print(text_table(rows))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--first", type=int, default=20)
     ap.add_argument("--sets", nargs="*")
     ap.add_argument("--settings", nargs="*", choices=list(SETTINGS),
                     default=list(SETTINGS))
-    ap.add_argument("--planner-time", type=float, default=3.0)
+    ap.add_argument("--planner-time", type=float,
+                    help="planner budget (default: solve's 10 s)")
     ap.add_argument("--no-planner", action="store_true")
     ap.add_argument("--tiny", action="store_true",
                     help="also the exact A* table on tiny instances")
-    ap.add_argument("--out", help="append one JSON row per result here")
+    ap.add_argument("--out", help="rows file (JSON Lines, resumable)")
+    ap.add_argument("--rebound", metavar="FILE",
+                    help="recompute the gait bound of FILE's rows, print")
     ap.add_argument("--cli-timing", action="store_true",
                     help="only time the glc --robot bille command")
     args = ap.parse_args()
@@ -238,35 +143,26 @@ def main() -> None:
     if args.cli_timing:
         cli_timing(paths)
         return
+    if args.rebound:
+        rows = read_rows(args.rebound)
+        sets = {p.stem: read_instances(str(p)) for p in paths
+                if any(r["set"] == p.stem for r in rows)}
+        rebound(rows, sets)
+        _print_tables(rows, max(r["index"] for r in rows) + 1)
+        return
     t0 = time.perf_counter()
-    all_rows = []
-    for path in paths:
-        insts = read_instances(str(path))[:args.first]
-        rows = []
-        for inst in insts:
-            rows += run_instance(inst, settings,
-                                 None if args.no_planner
-                                 else args.planner_time)
-        if not args.no_planner:
-            rows += best_glc(rows)
-        ns = [i.n for i in insts]
-        print(f"\n== {path.stem}: first {len(insts)} instances, n "
-              f"{min(ns)}-{max(ns)} (mean {_mean(ns):.0f})")
-        table(rows)
-        all_rows += [dict(r, set=path.stem) for r in rows]
-        if args.out:
-            with open(args.out, "a") as f:
-                for r in rows:
-                    f.write(json.dumps(dict(r, set=path.stem)) + "\n")
-        sys.stdout.flush()
-    if len(paths) > 1:
-        print(f"\n== all sets ({len(paths)} x first {args.first})")
-        table(all_rows)
-    planner = ("planner off" if args.no_planner
-               else f"planner {args.planner_time:g} s limit")
+    algs = [a for a in ALGORITHMS if not (args.no_planner
+                                          and a == "planner")]
+    out = args.out or str(Path(tempfile.mkdtemp()) / "bille.jsonl")
+    sets = {p.stem: read_instances(str(p))[:args.first] for p in paths}
+    rows = study(sets, out, settings=settings, algorithms=algs,
+                 planner_budget=args.planner_time, progress=True)
+    _print_tables(rows, args.first)
+    planner = ("planner off" if args.no_planner else
+               f"planner budget {args.planner_time or 10:g} s")
     print(f"\n(means over solved instances; solved = a verified gait "
           f"schedule; s/inst = abstract run + conversion, {planner}; "
-          f"total {time.perf_counter() - t0:.0f} s)")
+          f"total {time.perf_counter() - t0:.0f} s; rows in {out})")
     if args.tiny:
         tiny_exact()
 

@@ -351,6 +351,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
     ratios = ratio_study(rows, small_rows, out / "ratios.png")
     cm = cost_model_study(rows, out / "cost_models.png")
     text = _summary(rows, fits, pair_fits, strat, bis, ratios, cm, quick)
+    from experiments.study_bille import reproduce_bille
+
+    text += reproduce_bille(sets, out, per_set=3 if quick
+                            else min(limit or 100, 100), progress=progress)
     (out / "summary.md").write_text(text, encoding="utf-8")
     return out
 

@@ -1012,3 +1012,38 @@ def test_solve_bille_replays_under_its_rules(alg):
                     not isinstance(t, str) and t[0].startswith("assisted")
                     for t in blk[1])
     assert done >= 4
+
+
+def test_study_rows_table_resume_and_figure(tmp_path):
+    """The reproduction's Bill-E study: one row per (setting, algorithm),
+    solved rows carry the replayed counts (none assisted without
+    assists), the table counts them, a second run reuses the file, and
+    the figure and summary section are written."""
+    from experiments import study_bille as sb
+    rng = random.Random(3)
+    sets = {"a": [random_instance(7, rng), random_instance(9, rng)],
+            "b": [random_instance(8, rng, "overlap")]}
+    section = sb.reproduce_bille(sets, tmp_path, per_set=2,
+                                 planner_budget=1.5)
+    rows = sb.read_rows(tmp_path / "bille.jsonl")
+    assert len(rows) == 3 * len(sb.SETTINGS) * len(sb.ALGORITHMS)
+    for r in rows:
+        if r["ok"]:
+            assert r["gait"] >= r["bound"] > 0
+            assert r["gait"] == pytest.approx(r["primitives"]
+                                              + 9 * r["assists"])
+            if r["setting"] == "no-assist":
+                assert r["assists"] == 0
+        else:
+            assert r["why"]
+    assert sum(r["ok"] for r in rows if r["setting"] == "default") >= 9
+    tab = {(t["setting"], t["alg"]): t for t in sb.table(rows)}
+    assert tab["default", "planner"]["solved"] == sum(
+        r["ok"] for r in rows if r["setting"] == "default"
+        and r["alg"] == "planner")
+    assert (tmp_path / "bille_assists.png").stat().st_size > 1000
+    assert "gait planner" in section and "| no-assist | CH2C |" in section
+    size = (tmp_path / "bille.jsonl").stat().st_size
+    again = sb.study(sets, tmp_path / "bille.jsonl")
+    assert (tmp_path / "bille.jsonl").stat().st_size == size
+    assert sorted(map(sb._key, again)) == sorted(map(sb._key, rows))
