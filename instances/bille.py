@@ -959,19 +959,22 @@ def chain_bound(d: int, side: bool = False) -> int:
     a metric (two trips of 10 cost ≥ 18 < 19 for one of 20): relays are
     cheaper per cell.
 
-    With ``side``: one trip costs ≥ ``trip_lower_bound(d, True)``, and
-    k ≥ 2 trips cost ≥ ``Σ max(2, d_i − 1) ≥ max(2k, d − k)`` (each
-    ``trip_lower_bound(d_i, True) ≥ max(2, d_i − 1)``); the minimum of
-    the two cases. The matching argument (:mod:`lower_bounds.gait`) needs
-    only that every chain from ``s`` to ``t`` costs ≥ this value.
+    With ``side``: one trip costs ≥ ``trip_lower_bound(d, True)``; k ≥ 2
+    trips cost ≥ ``2k + max(⌈(d − 2k)⁺/2⌉, d − 3k)``: a trip without a
+    step moves its tile ≤ 2 cells (the three handling cells of a pose are
+    pairwise 2 apart), one with ``ℓ ≥ 1`` steps ≤ ``3 + ℓ``, so ``b``
+    stepping trips among k need ``max(b, d − 2k − b)`` steps, minimised
+    over ``b``; the minimum of the two cases. The matching argument
+    (:mod:`lower_bounds.gait`) needs only that every chain from ``s`` to
+    ``t`` costs ≥ this value.
     """
     if d <= 0:
         return 0
     if not side:
         k0 = max(1, d // 4)
         return min(max(3 * k, d - k) for k in (k0, k0 + 1) if k >= 1)
-    k0 = max(2, d // 3)
-    multi = min(max(2 * k, d - k) for k in (k0, k0 + 1))
+    multi = min(2 * k + max(-(-max(0, d - 2 * k) // 2), d - 3 * k)
+                for k in range(2, d + 1)) if d >= 2 else d + 2
     return min(trip_lower_bound(d, True), multi)
 
 

@@ -14,13 +14,23 @@ costs ≥ ``H + w_l · L(d)`` with ``L(d) = max(1, d − 3)``, except
 *Chains* [P]. The trips' multigraph ``p_k → q_k`` has out − in degree 1
 at the cells of ``C ∖ T``, −1 at ``T ∖ C`` and 0 elsewhere, so it splits
 into paths from misplaced tiles to empty target cells (plus cycles, cost
-≥ 0). A path of ``k`` trips with lengths ``d_i`` (``Σ d_i ≥ d`` by the
-triangle inequality) costs ≥ ``chain(d) = min(trip(d), min_{k ≥ 2} kH +
-w_l · max(L₁k, d − 3k))`` with ``L₁ = 0`` under side handling, else 1
-(each trip ≥ ``H + w_l · max(L₁, d_i − 3)``). The paths pair the misplaced
-tiles with the empty target cells, so the minimum-cost perfect matching
-under ``chain`` is a lower bound on the sum. Primitives outside trips
-weigh ≥ 0.
+≥ 0). A path of ``k`` trips with lengths ``d_i`` has ``Σ d_i ≥ d`` (the
+triangle inequality). Per trip with ``ℓ_i`` locomotion primitives while
+carrying: ``d_i ≤ 3 + ℓ_i`` (both handling cells lie 1.5 from the
+midpoint, which moves ``ℓ_i``), and with ``ℓ_i = 0`` both cells are
+handling cells of one pose, so ``d_i ≤ 2`` under side handling (front,
+left and right of the front foot are pairwise 2 apart) and ``d_i = 0``
+otherwise. Hence, front only, ``Σ ℓ_i ≥ max(k, d − 3k)``; with side
+handling, ``b`` trips that move and ``k − b`` that do not give ``Σ ℓ_i ≥
+max(b, d − 2(k − b) − 3b) = max(b, d − 2k − b)``, whose minimum over
+``0 ≤ b ≤ k`` is ``max(⌈(d − 2k)⁺/2⌉, d − 3k)``. So ``chain(d) =
+min(trip(d), min_{k ≥ 2} kH + w_l · R_k(d))`` with ``R_k(d) = max(k, d −
+3k)`` (front only) or ``max(⌈(d − 2k)⁺/2⌉, d − 3k)`` (side). Long relays
+cost ≥ ``¾ d`` per cell (``k ≈ d/4``: trips of 4 cells with one step);
+the previous version let a side-handled trip move 3 cells without a step
+(``⅔ d``). The paths pair the misplaced tiles with the empty target cells,
+so the minimum-cost perfect matching under ``chain`` is a lower bound on
+the sum. Primitives outside trips weigh ≥ 0.
 
 *Carried tile* [P] (for A* states): its first dropoff at ``q₁`` costs ≥
 ``h_d + w_l · max(0, |m − q₁| − 1.5)`` from the current midpoint ``m``,
@@ -79,11 +89,11 @@ class GaitBound:
         t = self.table
         while len(t) <= d:
             e = len(t)
-            l1 = 0 if self.side else 1
             best = self.trip(e)
             for k in range(2, e + 1):
-                best = min(best, k * self.h
-                           + self.wl * max(l1 * k, e - 3 * k))
+                r = (max(-(-max(0, e - 2 * k) // 2), e - 3 * k)
+                     if self.side else max(k, e - 3 * k))
+                best = min(best, k * self.h + self.wl * r)
             t.append(best)
         return t[d]
 

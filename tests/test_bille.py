@@ -979,6 +979,14 @@ def test_gait_bound_reduces_to_chain_bound():
             assert side.carry(m2, t) == carry_bound(m2, t, True)
     # d = 2 next to the front foot: pickup and dropoff, no step
     assert trip_lower_bound(2, True) == 2 and trip_lower_bound(2) == 3
+    # relays cost ≥ ¾ per cell (2k + max(⌈(d−2k)/2⌉, d−3k) ≥ 3d/4), more
+    # than the old side chain 2k + max(0, d − 3k) (a stepless trip of 3)
+    old = [min([side.trip(d)] + [2 * k + max(0, d - 3 * k)
+                                 for k in range(2, d + 1)])
+           for d in range(40)]
+    assert all(side.chain(d) >= 0.75 * d for d in range(4, 40))
+    assert all(side.chain(d) >= old[d] for d in range(1, 40))
+    assert sum(side.chain(d) > old[d] for d in range(40)) >= 20
 
 
 @pytest.mark.parametrize("alg", ["ch2c", "glc", "mwpm"])
@@ -1047,3 +1055,44 @@ def test_study_rows_table_resume_and_figure(tmp_path):
     again = sb.study(sets, tmp_path / "bille.jsonl")
     assert (tmp_path / "bille.jsonl").stat().st_size == size
     assert sorted(map(sb._key, again)) == sorted(map(sb._key, rows))
+
+
+def test_gait_bound_admissible_at_every_state_of_optimal_paths():
+    """The strengthened gait bound (side-handled relays move ≤ 2 cells
+    without a step) never exceeds the exact optimum: at the root against
+    the independent plain search, and at every state along exact A*'s
+    optimal path (whose cost equals the plain search's) against the cost
+    still to go, with and without assists and under front reach."""
+    from lower_bounds.gait import GaitBound
+    rng = random.Random(33)
+    roots = states = 0
+    rule_sets = (BilleRules(), BilleRules(assist=False),
+                 BilleRules(reach="front"), STRICT)
+    for k in range(40):
+        i = random_instance(rng.choice((3, 4, 4, 5)), rng,
+                            "overlap" if k % 2 else "any")
+        for rules in rule_sets[:2 + (k % 3 == 0) * 2]:
+            want = plain_search(i, rules, max_states=2500)
+            if want in (None, "limit"):
+                continue
+            gb = GaitBound(frozenset(i.target), rules)
+            root = gb(frozenset(i.start), default_pose(i), False)
+            assert root <= want + 1e-9
+            roots += 1
+            g = bille_astar(i, rules=rules, max_states=20_000)
+            assert g.status == Status.OPTIMAL and g.cost == want
+            tiles, pose, carrying, spent = set(i.start), g.start, False, 0.0
+            for prim in g.primitives:
+                assert gb(frozenset(tiles), pose, carrying) <= (
+                    want - spent + 1e-9)
+                states += 1
+                name = prim if isinstance(prim, str) else prim[0]
+                if name in LOCOMOTION:
+                    pose = locomote(pose, name)[0]
+                else:
+                    q = pose.target if isinstance(prim, str) else prim[1]
+                    (tiles.discard if not carrying else tiles.add)(q)
+                    carrying = not carrying
+                spent += rules.weight(name)
+            assert tiles == set(i.target) and spent == want
+    assert roots >= 40 and states >= 500
