@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import time
 from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
@@ -822,9 +823,12 @@ class ConvertResult:
 
 def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
                   rules: BilleRules | None = None,
-                  start: Pose | None = None) -> ConvertResult:
+                  start: Pose | None = None,
+                  deadline: float | None = None) -> ConvertResult:
     """Cheapest gait sequence performing ``trips`` (pickup, dropoff cells)
-    in order, from ``start`` (default :func:`default_pose`).
+    in order, from ``start`` (default :func:`default_pose`). Past
+    ``deadline`` (a ``time.perf_counter()`` value, checked per trip) it
+    stops with ``rule="time_limit"``.
 
     Exact: one multi-source two-layer Dijkstra per trip whose sources are
     the previous trip's end poses (≤ 12) with their costs, i.e. a DP over
@@ -853,6 +857,11 @@ def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
     sources: dict[Pose, float] = {pose0: 0.0}
     plans: list[TripPlan] = []
     for k, (p, q) in enumerate(trips):
+        if deadline is not None and time.perf_counter() > deadline:
+            return ConvertResult(False, start=pose0, trip=k,
+                                 trip_cells=(p, q), rule="time_limit",
+                                 reason=f"time limit reached at trip {k} of "
+                                        f"{len(trips)}", trips=trips)
         bad = _abstract_check(tiles, p, q, instance.obstacles)
         if bad:
             return ConvertResult(False, start=pose0, trip=k,
@@ -908,7 +917,8 @@ def _abstract_check(tiles: set[Cell], p: Cell, q: Cell,
 
 
 def convert(instance: Instance, schedule: Schedule,
-            rules: BilleRules | None = None) -> ConvertResult:
+            rules: BilleRules | None = None,
+            deadline: float | None = None) -> ConvertResult:
     """Convert an abstract schedule into the cheapest Bill-E primitive
     sequence with the same pickups and dropoffs in the same order
     (ALGORITHMS.md §8). The abstract walks are dropped; the schedule is
@@ -919,7 +929,8 @@ def convert(instance: Instance, schedule: Schedule,
         return ConvertResult(False, rule="abstract_invalid", reason=(
             f"abstract schedule invalid at operation {v.index}: "
             f"{v.reason}"))
-    return convert_trips(instance, schedule.trips(), rules)
+    return convert_trips(instance, schedule.trips(), rules,
+                         deadline=deadline)
 
 
 # ---------------------------------------------------------------- bounds

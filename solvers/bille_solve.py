@@ -123,8 +123,9 @@ def _from_gait(instance: Instance, algorithm: str, g, rules, cost,
 
 
 def _converted(instance: Instance, algorithm: str, cost, time_limit, seed,
-               rules, params) -> Result:
-    """The abstract schedule of ``algorithm``, converted exactly."""
+               rules, params, deadline: float | None = None) -> Result:
+    """The abstract schedule of ``algorithm``, converted exactly (the
+    conversion stops at ``deadline``, a ``perf_counter`` value)."""
     from solvers.registry import solve
 
     base = solve(instance, algorithm, cost=cost, time_limit=time_limit,
@@ -134,9 +135,13 @@ def _converted(instance: Instance, algorithm: str, cost, time_limit, seed,
         return base
     abstract_s = base.runtime_s
     t1 = time.perf_counter()
-    conv = bille.convert(instance, base.schedule, rules)
+    conv = bille.convert(instance, base.schedule, rules, deadline=deadline)
     base.meta["convert_s"] = round(time.perf_counter() - t1, 4)
     base.meta["abstract_runtime_s"] = abstract_s
+    if not conv.ok and conv.rule == "time_limit":
+        base.meta.update(reason="time_limit", detail=conv.reason)
+        _drop(base, Status.FAILED)
+        return base
     if not conv.ok:
         base.meta.update(reason="gait_infeasible", trip=conv.trip,
                          trip_cells=conv.trip_cells, rule=conv.rule,
@@ -186,7 +191,11 @@ def _glc_gait(instance: Instance, cost, time_limit, seed, rules, params,
     left = budget - (time.perf_counter() - t0) - 0.2
     conv = None
     if left > 0.1:
-        conv = _converted(instance, "glc", cost, left, seed, rules, {})
+        # the abstract run gets half of what is left, the conversion the
+        # rest up to the budget (it stops there: the limit holds even when
+        # the machine is loaded)
+        conv = _converted(instance, "glc", cost, 0.5 * left, seed, rules,
+                          {}, deadline=t0 + budget - 0.1)
         tried["glc+convert"] = (conv.cost if conv.schedule is not None else
                                 conv.meta.get("reason", str(conv.status)))
         if conv.schedule is not None and (best is None

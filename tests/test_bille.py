@@ -1096,3 +1096,18 @@ def test_gait_bound_admissible_at_every_state_of_optimal_paths():
                 spent += rules.weight(name)
             assert tiles == set(i.target) and spent == want
     assert roots >= 40 and states >= 500
+
+
+def test_convert_stops_at_its_deadline():
+    """A conversion past its deadline fails as ``time_limit`` (the glc
+    fallback of ``solve --robot bille`` relies on it to hold its budget);
+    with time left it is unchanged."""
+    import time
+    b = Builder(LINE6.start, LINE6.robot)
+    b.transfer((5, 0), (-1, 0))
+    sched = b.schedule()
+    late = convert(LINE6, sched, BilleRules(), deadline=time.perf_counter())
+    assert not late.ok and late.rule == "time_limit" and late.trip == 0
+    ok = convert(LINE6, sched, BilleRules(),
+                 deadline=time.perf_counter() + 60)
+    assert ok.ok and ok.gait_makespan == convert(LINE6, sched).gait_makespan
