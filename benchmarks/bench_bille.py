@@ -5,16 +5,18 @@ Usage::
 
     python benchmarks/bench_bille.py [--first 20] [--sets boxy snakey]
         [--settings default front no-assist] [--planner-time S]
-        [--no-planner] [--tiny] [--out rows.jsonl]
+        [--no-planner] [--algorithms ch2c glc mwpm planner ch2c-gait]
+        [--tiny] [--out rows.jsonl]
     python benchmarks/bench_bille.py --rebound rows.jsonl
     python benchmarks/bench_bille.py --cli-timing
 
 For the first ``--first`` instances of each bundled set
 (``instances/data/*.jsonl``) and each rule setting, the study of
 :mod:`experiments.study_bille` (the one ``tilemover reproduce`` runs):
-``ch2c``, ``glc``, ``mwpm`` converted exactly and the gait planner
+``ch2c``, ``glc``, ``mwpm`` converted exactly, the gait planner
 (``solve -a glc --robot bille``, its default 10 s budget unless
-``--planner-time``), every gait schedule replayed. Per set, then over all
+``--planner-time``) and the gait-aware CH2C prototype (same budget),
+every gait schedule replayed. Per set, then over all
 sets: solved share, mean primitives, assists and hard locations, gait ÷
 abstract makespan, gait cost ÷ gait bound, seconds per instance (mean and
 max). ``--out`` keeps the rows (resumable: complete instances are
@@ -127,7 +129,10 @@ def main() -> None:
                     default=list(SETTINGS))
     ap.add_argument("--planner-time", type=float,
                     help="planner budget (default: solve's 10 s)")
-    ap.add_argument("--no-planner", action="store_true")
+    ap.add_argument("--no-planner", action="store_true",
+                    help="only the converted algorithms")
+    ap.add_argument("--algorithms", nargs="*", choices=list(ALGORITHMS),
+                    default=list(ALGORITHMS))
     ap.add_argument("--tiny", action="store_true",
                     help="also the exact A* table on tiny instances")
     ap.add_argument("--out", help="rows file (JSON Lines, resumable)")
@@ -151,8 +156,8 @@ def main() -> None:
         _print_tables(rows, max(r["index"] for r in rows) + 1)
         return
     t0 = time.perf_counter()
-    algs = [a for a in ALGORITHMS if not (args.no_planner
-                                          and a == "planner")]
+    algs = [a for a in args.algorithms
+            if not (args.no_planner and a in ("planner", "ch2c-gait"))]
     out = args.out or str(Path(tempfile.mkdtemp()) / "bille.jsonl")
     sets = {p.stem: read_instances(str(p))[:args.first] for p in paths}
     rows = study(sets, out, settings=settings, algorithms=algs,

@@ -15,7 +15,12 @@ assists; ``front``: ``--reach front``; ``no-assist``: ``--no-assist``):
   cheaper), with its default budget
   (:data:`solvers.bille_solve.DEFAULT_BUDGET`) unless one is given; time =
   the wall time of that call. ``planner_won`` says which candidate it
-  returned.
+  returned;
+- ``ch2c-gait``: the gait-aware CH2C prototype
+  (:func:`heuristics.bille_ch2c.bille_ch2c`, same budget): CH2C variants
+  chosen by converted gait cost, the tail from the first trip needing an
+  assist (or, without assists, the first that does not convert) handed to
+  the gait planner; ``handover`` is that trip index when it paid.
 
 Every gait schedule is replayed by :func:`instances.bille.verify_gait`
 under its rules (a failed replay raises: it would be a bug). Rows go to a
@@ -46,12 +51,15 @@ SETTINGS: dict[str, BilleRules] = {
     "front": BilleRules(reach="front"),
     "no-assist": BilleRules(assist=False),
 }
-#: Converted abstract algorithms, then the gait planner.
-ALGORITHMS = ("ch2c", "glc", "mwpm", "planner")
+#: Converted abstract algorithms, the gait planner, gait-aware CH2C.
+ALGORITHMS = ("ch2c", "glc", "mwpm", "planner", "ch2c-gait")
+#: The gait-aware ones (run through ``solve_bille`` per setting).
+GAIT_AWARE = {"planner": ("glc", {}),
+              "ch2c-gait": ("ch2c", {"gait_aware": True})}
 LABELS = {"ch2c": "CH2C", "glc": "GLC", "mwpm": "MWPMexpand",
-          "planner": "gait planner"}
+          "planner": "gait planner", "ch2c-gait": "gait-aware CH2C"}
 COLORS = {"ch2c": "#2e86de", "glc": "#e67e22", "mwpm": "#27ae60",
-          "planner": "#c0392b"}
+          "planner": "#c0392b", "ch2c-gait": "#8e44ad"}
 #: Seconds for each abstract run that is converted.
 ABSTRACT_LIMIT = 10.0
 
@@ -81,7 +89,7 @@ def run_instance(inst: Instance, set_name: str, index: int,
             "n": inst.n}
     bounds = {k: gait_lower_bound(inst, r) for k, r in settings.items()}
     for alg in algorithms:
-        if alg == "planner":
+        if alg in GAIT_AWARE:
             continue
         t = time.perf_counter()
         why = None
@@ -104,19 +112,23 @@ def run_instance(inst: Instance, set_name: str, index: int,
                 continue
             _replay(inst, row, c.start, c.primitives, rules,
                     len(res.schedule), bounds[name])
-    if "planner" in algorithms:
+    for alg in (a for a in algorithms if a in GAIT_AWARE):
+        solver, extra = GAIT_AWARE[alg]
         for name, rules in settings.items():
-            row = dict(base, setting=name, alg="planner", ok=False)
+            row = dict(base, setting=name, alg=alg, ok=False)
             rows.append(row)
             t = time.perf_counter()
-            res = solve_bille(inst, "glc", rules=rules,
-                              time_limit=planner_budget)
+            res = solve_bille(inst, solver, rules=rules,
+                              time_limit=planner_budget, **extra)
             row["s"] = time.perf_counter() - t
             if res.schedule is None:
                 row["why"] = str(res.meta.get("reason", res.status))[:60]
                 continue
             pose, prims = from_dict(res.meta["bille"])
-            row["planner_won"] = res.meta.get("planner")
+            if alg == "planner":
+                row["planner_won"] = res.meta.get("planner")
+            else:
+                row["handover"] = res.meta.get("handover")
             _replay(inst, row, pose, prims, rules,
                     res.meta.get("abstract_cost"), bounds[name])
     return rows
@@ -225,6 +237,7 @@ def table(rows: Sequence[dict]) -> list[dict]:
                 "s_max": max(r["s"] for r in sel),
                 "planner_won": sum(r.get("planner_won") == "bille_plan"
                                    for r in ok),
+                "handovers": sum(r.get("handover") is not None for r in ok),
             })
     return out
 
@@ -299,7 +312,10 @@ def summary_section(rows: Sequence[dict], *, per_set: int,
              f"MWPMexpand: abstract schedule ({ABSTRACT_LIMIT:g} s) "
              "converted exactly; gait planner: `solve -a glc --robot bille`"
              f" ({budget:g} s budget; `won` = instances where the planner's "
-             "own plan beat converted GLC). Means over solved instances; "
+             "own plan beat converted GLC); gait-aware CH2C: CH2C variants "
+             "chosen by gait cost, hard tail handed to the gait planner "
+             "(same budget; `won` = hand-overs kept). Means over solved "
+             "instances; "
              "gait = primitives + 10 × assists; gait ÷ abstract against "
              "the same trips' abstract unit makespan; LB = the gait lower "
              "bound. Figure: `bille_assists.png`.", "",
@@ -307,7 +323,8 @@ def summary_section(rows: Sequence[dict], *, per_set: int,
              "| gait ÷ abstract | gait ÷ LB | s per instance (max) | won |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for t in table(rows):
-        won = str(t["planner_won"]) if t["alg"] == "planner" else ""
+        won = (str(t["planner_won"]) if t["alg"] == "planner" else
+               str(t["handovers"]) if t["alg"] == "ch2c-gait" else "")
         lines.append(
             f"| {t['setting']} | {LABELS.get(t['alg'], t['alg'])} | "
             f"{t['solved']}/{t['runs']} | {_f(t['primitives'], '.1f')} | "

@@ -45,6 +45,7 @@ handling).
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import math
 import time
@@ -824,11 +825,13 @@ class ConvertResult:
 def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
                   rules: BilleRules | None = None,
                   start: Pose | None = None,
-                  deadline: float | None = None) -> ConvertResult:
+                  deadline: float | None = None,
+                  prefix: bool = False) -> ConvertResult:
     """Cheapest gait sequence performing ``trips`` (pickup, dropoff cells)
     in order, from ``start`` (default :func:`default_pose`). Past
     ``deadline`` (a ``time.perf_counter()`` value, checked per trip) it
-    stops with ``rule="time_limit"``.
+    stops with ``rule="time_limit"``; ``prefix=True`` drops the check that
+    the trips end on the target (a first part of a plan).
 
     Exact: one multi-source two-layer Dijkstra per trip whose sources are
     the previous trip's end poses (≤ 12) with their costs, i.e. a DP over
@@ -877,7 +880,7 @@ def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
         sources = {pose: v[0] for pose, v in plan.ends.items()}
         tiles.discard(p)
         tiles.add(q)
-    if tiles != set(instance.target):
+    if not prefix and tiles != set(instance.target):
         return ConvertResult(False, start=pose0, rule="abstract_invalid",
                              reason="the trips do not produce the target",
                              trips=trips)
@@ -891,7 +894,9 @@ def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
             pose = src
         for seq in reversed(chunks):
             prims.extend(seq)
-    v = verify_gait(instance, pose0.back, pose0.front, prims, rules,
+    check = (dataclasses.replace(instance, target=frozenset(tiles))
+             if prefix else instance)
+    v = verify_gait(check, pose0.back, pose0.front, prims, rules,
                     strict_start=start is None)
     if not v.ok:  # pragma: no cover - would be a bug in the search
         return ConvertResult(False, prims, pose0, rule="internal",

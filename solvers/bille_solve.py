@@ -3,6 +3,10 @@
 ``solve_bille(instance, algorithm, ...)``:
 
 - ``astar`` — the exact gait A* (:func:`solvers.bille_astar.bille_astar`);
+- ``ch2c`` with ``gait_aware=True`` (``--param gait_aware=true``; off by
+  default) — the gait-aware CH2C prototype
+  (:func:`heuristics.bille_ch2c.bille_ch2c`: CH2C variants chosen by gait
+  cost, the hard tail handed to the gait planner);
 - ``glc`` with ``gait_aware=True`` (the default for ``glc``) — the better
   (by gait cost) of two candidates within one time budget
   (``time_limit``, default :data:`DEFAULT_BUDGET` s): the gait-aware GLC
@@ -94,6 +98,12 @@ def solve_bille(instance: Instance, algorithm: str, *,
         res = _from_gait(instance, algorithm, g, rules, cost, params)
     elif algorithm == "glc" and gait_aware:
         res = _glc_gait(instance, cost, time_limit, seed, rules, params, t0)
+    elif algorithm == "ch2c" and gait_aware:
+        from heuristics.bille_ch2c import bille_ch2c
+
+        g = bille_ch2c(instance, rules=rules, time_limit=time_limit,
+                       seed=seed, **params)
+        res = _from_gait(instance, algorithm, g, rules, cost, params)
     else:
         res = _converted(instance, algorithm, cost, time_limit, seed, rules,
                          params)

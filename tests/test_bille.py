@@ -954,7 +954,7 @@ def test_gait_bound_below_exact_optimum_on_random_small():
     rng = random.Random(21)
     checked = 0
     weighted = BilleRules(assist_cost=2, weights={"forward": 0.5})
-    for k in range(150):
+    for k in range(80):  # every state of optimal paths: the test below
         i = random_instance(rng.choice((3, 4, 4, 5)), rng,
                             "overlap" if k % 3 else "any")
         for rules in (BilleRules(), STRICT, weighted)[:2 + (k % 5 == 0)]:
@@ -962,7 +962,7 @@ def test_gait_bound_below_exact_optimum_on_random_small():
             if g.status == Status.OPTIMAL:
                 checked += 1
                 assert gait_lower_bound(i, rules) <= g.cost + 1e-9
-    assert checked >= 120
+    assert checked >= 60
 
 
 def test_gait_bound_reduces_to_chain_bound():
@@ -1111,3 +1111,44 @@ def test_convert_stops_at_its_deadline():
     ok = convert(LINE6, sched, BilleRules(),
                  deadline=time.perf_counter() + 60)
     assert ok.ok and ok.gait_makespan == convert(LINE6, sched).gait_makespan
+
+
+def test_gait_aware_ch2c_verifies_and_never_loses_to_converted_ch2c():
+    """The gait-aware CH2C prototype: every result replays under its rules
+    (without assists none appears), it is never worse than converted CH2C
+    (the default variant is one of its candidates), and its hand-over to
+    the gait planner solves cases whose conversion fails without assists;
+    ``solve_bille(..., gait_aware=True)`` returns it."""
+    from heuristics.bille_ch2c import VARIANTS, bille_ch2c
+    from solvers.bille_solve import solve_bille
+    from solvers.registry import solve
+    rng = random.Random(12)
+    rescued = checked = 0
+    for k in range(5):
+        i = random_instance(rng.choice((8, 10, 12)), rng,
+                            "overlap" if k % 2 else "any")
+        sched = solve(i, "ch2c").schedule
+        for rules in (BilleRules(), BilleRules(assist=False), STRICT):
+            g = bille_ch2c(i, rules=rules, time_limit=2,
+                           variants=VARIANTS[:3])
+            conv = convert(i, sched, rules)
+            if g.status != Status.FEASIBLE:
+                assert g.meta["reason"] and not conv.ok
+                continue
+            checked += 1
+            v = verify_gait(i, g.start.back, g.start.front, g.primitives,
+                            rules)
+            assert v.ok and v.gait_makespan == g.cost
+            assert g.lower_bound <= g.cost
+            if not rules.assist:
+                assert v.assists == 0
+            if conv.ok:
+                assert g.cost <= conv.gait_makespan
+            else:
+                rescued += g.meta["handover"] is not None
+    assert checked >= 10 and rescued >= 1
+    res = solve_bille(i, "ch2c", rules=BilleRules(), time_limit=2,
+                      gait_aware=True)
+    assert res.meta["planner"] == "bille_ch2c" and res.schedule is not None
+    blk = from_dict(res.meta["bille"])
+    assert verify_gait(i, blk[0].back, blk[0].front, blk[1]).ok
