@@ -354,7 +354,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
     from experiments.study_bille import reproduce_bille
 
     text += reproduce_bille(sets, out, per_set=3 if quick
-                            else min(limit or 100, 100), progress=progress)
+                            else min(limit or 100, 100),
+                            planner_budget=3.0 if quick else None,
+                            progress=progress)
     (out / "summary.md").write_text(text, encoding="utf-8")
     return out
 

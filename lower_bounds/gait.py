@@ -26,11 +26,11 @@ max(b, d − 2(k − b) − 3b) = max(b, d − 2k − b)``, whose minimum over
 ``0 ≤ b ≤ k`` is ``max(⌈(d − 2k)⁺/2⌉, d − 3k)``. So ``chain(d) =
 min(trip(d), min_{k ≥ 2} kH + w_l · R_k(d))`` with ``R_k(d) = max(k, d −
 3k)`` (front only) or ``max(⌈(d − 2k)⁺/2⌉, d − 3k)`` (side). Long relays
-cost ≥ ``¾ d`` per cell (``k ≈ d/4``: trips of 4 cells with one step);
-the previous version let a side-handled trip move 3 cells without a step
-(``⅔ d``). The paths pair the misplaced tiles with the empty target cells,
-so the minimum-cost perfect matching under ``chain`` is a lower bound on
-the sum. Primitives outside trips weigh ≥ 0.
+cost ≥ ``¾ d`` with unit weights (``k ≈ d/4``: trips of 4 cells with one
+step); the previous version let a side-handled trip move 3 cells without
+a step (``⅔ d``). The paths pair the misplaced tiles with the empty
+target cells, so the minimum-cost perfect matching under ``chain`` is a
+lower bound on the sum. Primitives outside trips weigh ≥ 0.
 
 *Carried tile* [P] (for A* states): its first dropoff at ``q₁`` costs ≥
 ``h_d + w_l · max(0, |m − q₁| − 1.5)`` from the current midpoint ``m``,
