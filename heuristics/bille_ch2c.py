@@ -191,8 +191,11 @@ def bille_ch2c(instance: Instance, *, rules: BilleRules | None = None,
                 tried[f"handover@{k}"] = str(p.meta.get("reason",
                                                          p.status))
     if out_prims is None:
-        res.meta["reason"] = ("time_limit" if time.perf_counter() > deadline
-                              else "no candidate converted")
+        over = [v for k, v in tried.items() if k.startswith("handover")]
+        res.meta["reason"] = (
+            "time_limit" if time.perf_counter() > deadline else
+            f"no candidate converted; hand-over: {over[0]}" if over else
+            "no candidate converted")
         return _done(res, t0)
     v = verify_gait(instance, pose0.back, pose0.front, out_prims, rules)
     if not v.ok:  # pragma: no cover - every piece was verified
