@@ -361,6 +361,12 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
                      progress=progress)
     text = _summary(rows, fits, pair_fits, strat, bis, ratios, cm, quick)
     text += "\n".join(_tsp_lines(rows) + summary_lines(obst)) + "\n"
+    from experiments.study_bille import reproduce_bille
+
+    text += reproduce_bille(sets, out, per_set=3 if quick
+                            else min(limit or 100, 100),
+                            planner_budget=3.0 if quick else None,
+                            progress=progress)
     (out / "summary.md").write_text(text, encoding="utf-8")
     return out
 

@@ -45,8 +45,10 @@ handling).
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import math
+import time
 from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
@@ -822,9 +824,14 @@ class ConvertResult:
 
 def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
                   rules: BilleRules | None = None,
-                  start: Pose | None = None) -> ConvertResult:
+                  start: Pose | None = None,
+                  deadline: float | None = None,
+                  prefix: bool = False) -> ConvertResult:
     """Cheapest gait sequence performing ``trips`` (pickup, dropoff cells)
-    in order, from ``start`` (default :func:`default_pose`).
+    in order, from ``start`` (default :func:`default_pose`). Past
+    ``deadline`` (a ``time.perf_counter()`` value, checked per trip) it
+    stops with ``rule="time_limit"``; ``prefix=True`` drops the check that
+    the trips end on the target (a first part of a plan).
 
     Exact: one multi-source two-layer Dijkstra per trip whose sources are
     the previous trip's end poses (≤ 12) with their costs, i.e. a DP over
@@ -853,6 +860,11 @@ def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
     sources: dict[Pose, float] = {pose0: 0.0}
     plans: list[TripPlan] = []
     for k, (p, q) in enumerate(trips):
+        if deadline is not None and time.perf_counter() > deadline:
+            return ConvertResult(False, start=pose0, trip=k,
+                                 trip_cells=(p, q), rule="time_limit",
+                                 reason=f"time limit reached at trip {k} of "
+                                        f"{len(trips)}", trips=trips)
         bad = _abstract_check(tiles, p, q, instance.obstacles)
         if bad:
             return ConvertResult(False, start=pose0, trip=k,
@@ -868,7 +880,7 @@ def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
         sources = {pose: v[0] for pose, v in plan.ends.items()}
         tiles.discard(p)
         tiles.add(q)
-    if tiles != set(instance.target):
+    if not prefix and tiles != set(instance.target):
         return ConvertResult(False, start=pose0, rule="abstract_invalid",
                              reason="the trips do not produce the target",
                              trips=trips)
@@ -882,7 +894,9 @@ def convert_trips(instance: Instance, trips: Sequence[tuple[Cell, Cell]],
             pose = src
         for seq in reversed(chunks):
             prims.extend(seq)
-    v = verify_gait(instance, pose0.back, pose0.front, prims, rules,
+    check = (dataclasses.replace(instance, target=frozenset(tiles))
+             if prefix else instance)
+    v = verify_gait(check, pose0.back, pose0.front, prims, rules,
                     strict_start=start is None)
     if not v.ok:  # pragma: no cover - would be a bug in the search
         return ConvertResult(False, prims, pose0, rule="internal",
@@ -908,7 +922,8 @@ def _abstract_check(tiles: set[Cell], p: Cell, q: Cell,
 
 
 def convert(instance: Instance, schedule: Schedule,
-            rules: BilleRules | None = None) -> ConvertResult:
+            rules: BilleRules | None = None,
+            deadline: float | None = None) -> ConvertResult:
     """Convert an abstract schedule into the cheapest Bill-E primitive
     sequence with the same pickups and dropoffs in the same order
     (ALGORITHMS.md §8). The abstract walks are dropped; the schedule is
@@ -919,7 +934,8 @@ def convert(instance: Instance, schedule: Schedule,
         return ConvertResult(False, rule="abstract_invalid", reason=(
             f"abstract schedule invalid at operation {v.index}: "
             f"{v.reason}"))
-    return convert_trips(instance, schedule.trips(), rules)
+    return convert_trips(instance, schedule.trips(), rules,
+                         deadline=deadline)
 
 
 # ---------------------------------------------------------------- bounds
@@ -959,19 +975,22 @@ def chain_bound(d: int, side: bool = False) -> int:
     a metric (two trips of 10 cost ≥ 18 < 19 for one of 20): relays are
     cheaper per cell.
 
-    With ``side``: one trip costs ≥ ``trip_lower_bound(d, True)``, and
-    k ≥ 2 trips cost ≥ ``Σ max(2, d_i − 1) ≥ max(2k, d − k)`` (each
-    ``trip_lower_bound(d_i, True) ≥ max(2, d_i − 1)``); the minimum of
-    the two cases. The matching argument (:mod:`lower_bounds.gait`) needs
-    only that every chain from ``s`` to ``t`` costs ≥ this value.
+    With ``side``: one trip costs ≥ ``trip_lower_bound(d, True)``; k ≥ 2
+    trips cost ≥ ``2k + max(⌈(d − 2k)⁺/2⌉, d − 3k)``: a trip without a
+    step moves its tile ≤ 2 cells (the three handling cells of a pose are
+    pairwise 2 apart), one with ``ℓ ≥ 1`` steps ≤ ``3 + ℓ``, so ``b``
+    stepping trips among k need ``max(b, d − 2k − b)`` steps, minimised
+    over ``b``; the minimum of the two cases. The matching argument
+    (:mod:`lower_bounds.gait`) needs only that every chain from ``s`` to
+    ``t`` costs ≥ this value.
     """
     if d <= 0:
         return 0
     if not side:
         k0 = max(1, d // 4)
         return min(max(3 * k, d - k) for k in (k0, k0 + 1) if k >= 1)
-    k0 = max(2, d // 3)
-    multi = min(max(2 * k, d - k) for k in (k0, k0 + 1))
+    multi = min(2 * k + max(-(-max(0, d - 2 * k) // 2), d - 3 * k)
+                for k in range(2, d + 1)) if d >= 2 else d + 2
     return min(trip_lower_bound(d, True), multi)
 
 

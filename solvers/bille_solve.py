@@ -3,6 +3,10 @@
 ``solve_bille(instance, algorithm, ...)``:
 
 - ``astar`` — the exact gait A* (:func:`solvers.bille_astar.bille_astar`);
+- ``ch2c`` with ``gait_aware=True`` (``--param gait_aware=true``; off by
+  default) — the gait-aware CH2C prototype
+  (:func:`heuristics.bille_ch2c.bille_ch2c`: CH2C variants chosen by gait
+  cost, the hard tail handed to the gait planner);
 - ``glc`` with ``gait_aware=True`` (the default for ``glc``) — the better
   (by gait cost) of two candidates within one time budget
   (``time_limit``, default :data:`DEFAULT_BUDGET` s): the gait-aware GLC
@@ -94,6 +98,12 @@ def solve_bille(instance: Instance, algorithm: str, *,
         res = _from_gait(instance, algorithm, g, rules, cost, params)
     elif algorithm == "glc" and gait_aware:
         res = _glc_gait(instance, cost, time_limit, seed, rules, params, t0)
+    elif algorithm == "ch2c" and gait_aware:
+        from heuristics.bille_ch2c import bille_ch2c
+
+        g = bille_ch2c(instance, rules=rules, time_limit=time_limit,
+                       seed=seed, **params)
+        res = _from_gait(instance, algorithm, g, rules, cost, params)
     else:
         res = _converted(instance, algorithm, cost, time_limit, seed, rules,
                          params)
@@ -123,8 +133,9 @@ def _from_gait(instance: Instance, algorithm: str, g, rules, cost,
 
 
 def _converted(instance: Instance, algorithm: str, cost, time_limit, seed,
-               rules, params) -> Result:
-    """The abstract schedule of ``algorithm``, converted exactly."""
+               rules, params, deadline: float | None = None) -> Result:
+    """The abstract schedule of ``algorithm``, converted exactly (the
+    conversion stops at ``deadline``, a ``perf_counter`` value)."""
     from solvers.registry import solve
 
     base = solve(instance, algorithm, cost=cost, time_limit=time_limit,
@@ -134,9 +145,13 @@ def _converted(instance: Instance, algorithm: str, cost, time_limit, seed,
         return base
     abstract_s = base.runtime_s
     t1 = time.perf_counter()
-    conv = bille.convert(instance, base.schedule, rules)
+    conv = bille.convert(instance, base.schedule, rules, deadline=deadline)
     base.meta["convert_s"] = round(time.perf_counter() - t1, 4)
     base.meta["abstract_runtime_s"] = abstract_s
+    if not conv.ok and conv.rule == "time_limit":
+        base.meta.update(reason="time_limit", detail=conv.reason)
+        _drop(base, Status.FAILED)
+        return base
     if not conv.ok:
         base.meta.update(reason="gait_infeasible", trip=conv.trip,
                          trip_cells=conv.trip_cells, rule=conv.rule,
@@ -186,7 +201,11 @@ def _glc_gait(instance: Instance, cost, time_limit, seed, rules, params,
     left = budget - (time.perf_counter() - t0) - 0.2
     conv = None
     if left > 0.1:
-        conv = _converted(instance, "glc", cost, left, seed, rules, {})
+        # the abstract run gets half of what is left, the conversion the
+        # rest up to the budget (it stops there: the limit holds even when
+        # the machine is loaded)
+        conv = _converted(instance, "glc", cost, 0.5 * left, seed, rules,
+                          {}, deadline=t0 + budget - 0.1)
         tried["glc+convert"] = (conv.cost if conv.schedule is not None else
                                 conv.meta.get("reason", str(conv.status)))
         if conv.schedule is not None and (best is None

@@ -954,7 +954,7 @@ def test_gait_bound_below_exact_optimum_on_random_small():
     rng = random.Random(21)
     checked = 0
     weighted = BilleRules(assist_cost=2, weights={"forward": 0.5})
-    for k in range(150):
+    for k in range(80):  # every state of optimal paths: the test below
         i = random_instance(rng.choice((3, 4, 4, 5)), rng,
                             "overlap" if k % 3 else "any")
         for rules in (BilleRules(), STRICT, weighted)[:2 + (k % 5 == 0)]:
@@ -962,7 +962,7 @@ def test_gait_bound_below_exact_optimum_on_random_small():
             if g.status == Status.OPTIMAL:
                 checked += 1
                 assert gait_lower_bound(i, rules) <= g.cost + 1e-9
-    assert checked >= 120
+    assert checked >= 60
 
 
 def test_gait_bound_reduces_to_chain_bound():
@@ -979,6 +979,14 @@ def test_gait_bound_reduces_to_chain_bound():
             assert side.carry(m2, t) == carry_bound(m2, t, True)
     # d = 2 next to the front foot: pickup and dropoff, no step
     assert trip_lower_bound(2, True) == 2 and trip_lower_bound(2) == 3
+    # relays cost ≥ ¾ per cell (2k + max(⌈(d−2k)/2⌉, d−3k) ≥ 3d/4), more
+    # than the old side chain 2k + max(0, d − 3k) (a stepless trip of 3)
+    old = [min([side.trip(d)] + [2 * k + max(0, d - 3 * k)
+                                 for k in range(2, d + 1)])
+           for d in range(40)]
+    assert all(side.chain(d) >= 0.75 * d for d in range(4, 40))
+    assert all(side.chain(d) >= old[d] for d in range(1, 40))
+    assert sum(side.chain(d) > old[d] for d in range(40)) >= 20
 
 
 @pytest.mark.parametrize("alg", ["ch2c", "glc", "mwpm"])
@@ -1012,3 +1020,135 @@ def test_solve_bille_replays_under_its_rules(alg):
                     not isinstance(t, str) and t[0].startswith("assisted")
                     for t in blk[1])
     assert done >= 4
+
+
+def test_study_rows_table_resume_and_figure(tmp_path):
+    """The reproduction's Bill-E study: one row per (setting, algorithm),
+    solved rows carry the replayed counts (none assisted without
+    assists), the table counts them, a second run reuses the file, and
+    the figure and summary section are written."""
+    from experiments import study_bille as sb
+    rng = random.Random(3)
+    sets = {"a": [random_instance(7, rng), random_instance(9, rng)],
+            "b": [random_instance(8, rng, "overlap")]}
+    section = sb.reproduce_bille(sets, tmp_path, per_set=2,
+                                 planner_budget=1.5)
+    rows = sb.read_rows(tmp_path / "bille.jsonl")
+    assert len(rows) == 3 * len(sb.SETTINGS) * len(sb.ALGORITHMS)
+    for r in rows:
+        if r["ok"]:
+            assert r["gait"] >= r["bound"] > 0
+            assert r["gait"] == pytest.approx(r["primitives"]
+                                              + 9 * r["assists"])
+            if r["setting"] == "no-assist":
+                assert r["assists"] == 0
+        else:
+            assert r["why"]
+    assert sum(r["ok"] for r in rows if r["setting"] == "default") >= 9
+    tab = {(t["setting"], t["alg"]): t for t in sb.table(rows)}
+    assert tab["default", "planner"]["solved"] == sum(
+        r["ok"] for r in rows if r["setting"] == "default"
+        and r["alg"] == "planner")
+    assert (tmp_path / "bille_assists.png").stat().st_size > 1000
+    assert "gait planner" in section and "| no-assist | CH2C |" in section
+    size = (tmp_path / "bille.jsonl").stat().st_size
+    again = sb.study(sets, tmp_path / "bille.jsonl")
+    assert (tmp_path / "bille.jsonl").stat().st_size == size
+    assert sorted(map(sb._key, again)) == sorted(map(sb._key, rows))
+
+
+def test_gait_bound_admissible_at_every_state_of_optimal_paths():
+    """The strengthened gait bound (side-handled relays move ≤ 2 cells
+    without a step) never exceeds the exact optimum: at the root against
+    the independent plain search, and at every state along exact A*'s
+    optimal path (whose cost equals the plain search's) against the cost
+    still to go, with and without assists and under front reach."""
+    from lower_bounds.gait import GaitBound
+    rng = random.Random(33)
+    roots = states = 0
+    rule_sets = (BilleRules(), BilleRules(assist=False),
+                 BilleRules(reach="front"), STRICT)
+    for k in range(40):
+        i = random_instance(rng.choice((3, 4, 4, 5)), rng,
+                            "overlap" if k % 2 else "any")
+        for rules in rule_sets[:2 + (k % 3 == 0) * 2]:
+            want = plain_search(i, rules, max_states=2500)
+            if want in (None, "limit"):
+                continue
+            gb = GaitBound(frozenset(i.target), rules)
+            root = gb(frozenset(i.start), default_pose(i), False)
+            assert root <= want + 1e-9
+            roots += 1
+            g = bille_astar(i, rules=rules, max_states=20_000)
+            assert g.status == Status.OPTIMAL and g.cost == want
+            tiles, pose, carrying, spent = set(i.start), g.start, False, 0.0
+            for prim in g.primitives:
+                assert gb(frozenset(tiles), pose, carrying) <= (
+                    want - spent + 1e-9)
+                states += 1
+                name = prim if isinstance(prim, str) else prim[0]
+                if name in LOCOMOTION:
+                    pose = locomote(pose, name)[0]
+                else:
+                    q = pose.target if isinstance(prim, str) else prim[1]
+                    (tiles.discard if not carrying else tiles.add)(q)
+                    carrying = not carrying
+                spent += rules.weight(name)
+            assert tiles == set(i.target) and spent == want
+    assert roots >= 40 and states >= 500
+
+
+def test_convert_stops_at_its_deadline():
+    """A conversion past its deadline fails as ``time_limit`` (the glc
+    fallback of ``solve --robot bille`` relies on it to hold its budget);
+    with time left it is unchanged."""
+    import time
+    b = Builder(LINE6.start, LINE6.robot)
+    b.transfer((5, 0), (-1, 0))
+    sched = b.schedule()
+    late = convert(LINE6, sched, BilleRules(), deadline=time.perf_counter())
+    assert not late.ok and late.rule == "time_limit" and late.trip == 0
+    ok = convert(LINE6, sched, BilleRules(),
+                 deadline=time.perf_counter() + 60)
+    assert ok.ok and ok.gait_makespan == convert(LINE6, sched).gait_makespan
+
+
+def test_gait_aware_ch2c_verifies_and_never_loses_to_converted_ch2c():
+    """The gait-aware CH2C prototype: every result replays under its rules
+    (without assists none appears), it is never worse than converted CH2C
+    (the default variant is one of its candidates), and its hand-over to
+    the gait planner solves cases whose conversion fails without assists;
+    ``solve_bille(..., gait_aware=True)`` returns it."""
+    from heuristics.bille_ch2c import VARIANTS, bille_ch2c
+    from solvers.bille_solve import solve_bille
+    from solvers.registry import solve
+    rng = random.Random(12)
+    rescued = checked = 0
+    for k in range(5):
+        i = random_instance(rng.choice((8, 10, 12)), rng,
+                            "overlap" if k % 2 else "any")
+        sched = solve(i, "ch2c").schedule
+        for rules in (BilleRules(), BilleRules(assist=False), STRICT):
+            g = bille_ch2c(i, rules=rules, time_limit=2,
+                           variants=VARIANTS[:3])
+            conv = convert(i, sched, rules)
+            if g.status != Status.FEASIBLE:
+                assert g.meta["reason"] and not conv.ok
+                continue
+            checked += 1
+            v = verify_gait(i, g.start.back, g.start.front, g.primitives,
+                            rules)
+            assert v.ok and v.gait_makespan == g.cost
+            assert g.lower_bound <= g.cost
+            if not rules.assist:
+                assert v.assists == 0
+            if conv.ok:
+                assert g.cost <= conv.gait_makespan
+            else:
+                rescued += g.meta["handover"] is not None
+    assert checked >= 10 and rescued >= 1
+    res = solve_bille(i, "ch2c", rules=BilleRules(), time_limit=2,
+                      gait_aware=True)
+    assert res.meta["planner"] == "bille_ch2c" and res.schedule is not None
+    blk = from_dict(res.meta["bille"])
+    assert verify_gait(i, blk[0].back, blk[0].front, blk[1]).ok
