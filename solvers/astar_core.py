@@ -688,7 +688,7 @@ def region_cells(instance: Instance, cost: CostModel, slack: float,
     ``⌊ub / mm⌋ + 1`` of the robot: a plan of cost ``≤ ub`` makes at most
     ``ub / mm`` moves and drops next to the robot (this bounds the region
     when ``pk + dp`` is small and the excess test is weak). Also ``None``
-    once ``clock()`` passes ``deadline`` (checked per layer above 500
+    once ``clock()`` passes ``deadline`` (checked per layer above 2,000
     cells: a layer costs |layer|·|S|·|T|, not small at n ≈ 100 either;
     smaller regions are finished, so a search out of time still reports
     its own engine's timeout)."""
@@ -707,7 +707,7 @@ def region_cells(instance: Instance, cost: CostModel, slack: float,
     layer = list(cells)
     while layer:
         if (deadline is not None and clock is not None
-                and len(cells) > 500 and clock() > deadline):
+                and len(cells) > 2_000 and clock() > deadline):
             return None
         cand = []
         for c in layer:
