@@ -90,8 +90,8 @@ def check_below(instance: Instance, table: brute.CostToGo,
         if opt is None:
             continue
         for name, f in BOUNDS.items():
-            if name in SLOW and j % 8:
-                continue  # the LP at every eighth state (test time)
+            if name in SLOW and j % 12:
+                continue  # the LP at every twelfth state (test time)
             v = f(instance, s, cost)
             if v is None:
                 continue

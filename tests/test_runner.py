@@ -85,7 +85,10 @@ def test_killed_process_then_resume(tmp_path, small_sets):
 
 
 def test_process_pool_and_dask_agree(tmp_path, small_sets):
-    jobs = make_jobs({"boxy": small_sets["boxy"][:4]}, ["glc", "ch2c"])
+    # Two instances whose bounds are quick (flow_lp takes 3-11 s on the
+    # others, whose regions are near its 400-cell limit).
+    jobs = make_jobs({"boxy": [small_sets["boxy"][i] for i in (2, 5)]},
+                     ["glc", "ch2c"])
     a = tmp_path / "pool.jsonl"
     b = tmp_path / "dask.jsonl"
     run(jobs, a, workers=2, progress=False)
