@@ -54,9 +54,10 @@ summed over the stops at c, row 5 holds because m's tile must be
 lifted, or a tile dropped into m, by the robot standing on a cell of
 N(m) (m is in the bounding box, so N(m) ⊆ B holds real cells of Z²),
 and the clamped walk from r ∉ X to that cell crosses into X, and the
-cost counts a subset of the real operations with their weights. So every schedule is a feasible point of
-no larger cost, and the LP optimum is ≤ OPT, for every cost model with
-non-negative weights and every state. It ignores that the robot stands
+cost counts a subset of the real operations with their weights. So
+every schedule is a feasible point of no larger cost, and the LP
+optimum is ≤ OPT, for every cost model with non-negative weights and
+every state. It ignores that the robot stands
 on tiles, that its walk is one walk in time (row 5 only forces it to
 reach every place where work is due; a circulation may still supply
 stops anywhere), and that a cell holds one tile at a time (an optimal
@@ -70,10 +71,11 @@ in 0.1–0.4 s a call (about 4× the LP without cuts). The cuts raise the
 bound at 28 % of 1,620 random mid-schedule states. Solved as a MIP (all
 variables integral, the cuts of the LP rounds, HiGHS 10 s) the same
 rows give only +0.3 / +0.2 / +0.4 points more: what the relaxation
-lacks is the order in time, not integrality. At the paper's sizes it is only 1–3 %
-above ``moment`` where HiGHS finishes (regions of 140–540 cells, 0.2–26
-s) and times out beyond, so regions above :data:`MAX_CELLS` cells are
-declined.
+lacks is the order in time, not integrality. At the paper's sizes it
+is only 1–3 % above ``moment`` where HiGHS finishes (regions of 140–540
+cells, 0.2–26 s) and times out beyond, so regions above
+:data:`MAX_CELLS` cells are declined. Near that limit a call takes
+seconds (3–11 s at n = 14 with 300–400 cells, cuts included).
 """
 
 from __future__ import annotations
