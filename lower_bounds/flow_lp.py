@@ -180,7 +180,7 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
     if val is None:
         return None
     if cuts:
-        need = _needs(tiles ^ target, (x0, y0), w, h, ri)
+        need = _needs(tiles ^ target, (x0, y0), st, w, ri)
         for _ in range(max_rounds):
             rows = _violated_cuts(lp.x, st, need, w, h, ri)
             if not rows:
@@ -240,18 +240,18 @@ class _Lp:
                        np.ones(len(idx)))
 
 
-def _needs(misplaced, origin: tuple[int, int], w: int, h: int,
+def _needs(misplaced, origin: tuple[int, int], st: _Structure, w: int,
            ri: int) -> list[np.ndarray]:
     """For every misplaced cell m (a pickup from it or a drop into it is
     due) whose neighbours do not hold the robot: its neighbours' indices
-    (the robot must stand on one of them)."""
+    in the region (the robot must stand on one of them)."""
     x0, y0 = origin
     out = []
     for (x, y) in misplaced:
-        nb = [(y + dy - y0) * w + (x + dx - x0) for dx, dy in _DIRS
-              if 0 <= x + dx - x0 < w and 0 <= y + dy - y0 < h]
+        row = st.nbr[(y - y0) * w + (x - x0)]
+        nb = row[row >= 0]
         if ri not in nb:
-            out.append(np.array(nb, dtype=np.int64))
+            out.append(nb)
     return out
 
 
@@ -290,6 +290,8 @@ def _violated_cuts(x: np.ndarray, st: _Structure, need: list[np.ndarray],
     rows = []
     seen: set[bytes] = set()
     covered: list[np.ndarray] = []
+    ok = st.nbr >= 0
+    nbr0 = np.where(ok, st.nbr, 0)
     for nb in need:
         if any(xs[nb].all() for xs in covered):
             continue           # a cut of this round already separates N
@@ -308,8 +310,7 @@ def _violated_cuts(x: np.ndarray, st: _Structure, need: list[np.ndarray],
             continue
         xs = ~reach[:ncell]
         covered.append(xs)
-        ok = st.nbr >= 0
-        into = ok & ~xs[:, None] & xs[np.where(ok, st.nbr, 0)]
+        into = ok & ~xs[:, None] & xs[nbr0]
         row = np.nonzero(into.ravel())[0]        # 4·i + k, i ∉ X → X
         key = row.tobytes()
         if len(row) and key not in seen:
