@@ -36,13 +36,18 @@ Rows (``arr(c)`` = traversals into c, ``[c = r]`` the start):
    r]``: ``dr(c,a) − pk(c,a) ≤ s(c) − t(q→c)`` and ``pk(c,a) − dr(c,a) ≤
    s(c) − t(c,a)``.
 
-5. walk cuts (``cuts=True``, separated): for a misplaced cell m (in
-   exactly one of the tiles and T) whose neighbours N(m) do not hold the
-   robot, and any cell set X ⊇ N(m) with r ∉ X: the traversals into X
-   sum to ≥ 1. The LP point is cut by a minimum r–N(m) cut of its
-   traversal flow (``scipy.sparse.csgraph.maximum_flow``) when that cut
-   is below 1; rows are added and HiGHS re-solves from its basis, for at
-   most ``max_rounds`` rounds (every round's optimum is a valid bound).
+5. walk cuts (``cuts=True``, separated): let Y be the cells holding a
+   tile in the state (r ∈ Y), and split every cell c ∉ Y into c⁻ → c⁺,
+   an arc weighted by the drops into c; traversal c → q becomes the arc
+   c⁺ → q⁻ weighted t(c,a) (c⁺ = c⁻ = c for c ∈ Y). For a misplaced
+   cell m (in exactly one of the tiles and T) whose neighbours N(m) do
+   not hold the robot, every set K of arcs of this graph that separates r
+   from all y⁺, y ∈ N(m), has weight ≥ 1 (``standing=False`` splits no
+   cell: then K is the traversals into a cell set X ⊇ N(m), r ∉ X). The
+   LP point is cut by a minimum such K (``scipy.sparse.csgraph.
+   maximum_flow``) when its weight is below 1; rows are added and HiGHS
+   re-solves from its basis, for at most ``max_rounds`` rounds (every
+   round's optimum is a valid bound).
 
 Cost: ``me·(t − l) + ml·l`` over all traversals, ``pk·`` pickups, ``dp·``
 drops (stays cost nothing).
@@ -51,24 +56,33 @@ drops (stays cost nothing).
 above: rows 1–3 are conservation laws of the real schedule (a border
 cell sums those of the cells clamped to it), row 4 is the per-stop lemma
 summed over the stops at c, row 5 holds because m's tile must be
-lifted, or a tile dropped into m, by the robot standing on a cell of
+lifted, or a tile dropped into m, by the robot standing on a cell y of
 N(m) (m is in the bounding box, so N(m) ⊆ B holds real cells of Z²),
-and the clamped walk from r ∉ X to that cell crosses into X, and the
+and the robot stands only on cells that hold a tile: its clamped walk
+from r to y, as a path r, …, y⁺ of the split graph, enters a cell c ∉ Y
+only after a drop into c (a real cell outside B is never in Y, and a
+drop into it is one into the border cell it is clamped to), so K
+holds an arc of that path that is a traversal made or the split arc of
+a cell with a drop: a weight ≥ 1 in the schedule's counts; and the
 cost counts a subset of the real operations with their weights. So
 every schedule is a feasible point of no larger cost, and the LP
 optimum is ≤ OPT, for every cost model with non-negative weights and
-every state. It ignores that the robot stands
-on tiles, that its walk is one walk in time (row 5 only forces it to
-reach every place where work is due; a circulation may still supply
-stops anywhere), and that a cell holds one tile at a time (an optimal
-point may drop into an occupied cell whose tile is lifted later).
+every state. It ignores that the robot stands on tiles except on its
+way to work that is due (row 5), that its walk is one walk in time
+(row 5 only forces it to reach every place where work is due; a
+circulation may still supply stops anywhere), and that a cell holds one
+tile at a time (an optimal point may drop into an occupied cell whose
+tile is lifted later).
 
-*Measured* (``benchmarks/bench_root_bounds.py``, 39 random instances
-with proven optima, n = 6 / 8 / 10): bound ÷ OPT 0.971 / 0.947 / 0.938
-with the walk cuts (0.971 / 0.931 / 0.921 without) against 0.881 /
-0.874 / 0.829 for ``moment`` and 0.940 / 0.928 / 0.889 for ``marginal``,
-in 0.1–0.4 s a call (about 4× the LP without cuts). The cuts raise the
-bound at 28 % of 1,620 random mid-schedule states. Solved as a MIP (all
+*Measured* (``benchmarks/bench_root_bounds.py --sections small``, 53
+random instances with proven optima, n = 6 / 8 / 10): bound ÷ OPT
+0.982 / 0.955 / 0.940 with the walk cuts through split empty cells,
+0.971 / 0.948 / 0.938 with walk cuts that ignore where the robot may
+stand (``standing=False``), 0.971 / 0.931 / 0.921 without cuts, against
+0.881 / 0.874 / 0.829 for ``moment`` and 0.940 / 0.928 / 0.889 for
+``marginal``, in 0.1–0.6 s a call (about 4× the LP without cuts; load
+3.5). The walk cuts (``standing=False``) raise the bound at 28 % of
+1,620 random mid-schedule states. Solved as a MIP (all
 variables integral, the cuts of the LP rounds, HiGHS 10 s) the same
 rows give only +0.3 / +0.2 / +0.4 points more: what the relaxation
 lacks is the order in time, not integrality. At the paper's sizes it
@@ -132,7 +146,8 @@ class _Rows:
 def flow_lp_bound(instance: Instance, state: State | None = None,
                   cost: CostModel | None = None, margin: int = 2,
                   time_limit: float = TIME_LIMIT, cuts: bool = True,
-                  max_rounds: int = 20) -> float | None:
+                  max_rounds: int = 40, standing: bool = True
+                  ) -> float | None:
     """The flow LP bound (module docstring); ``None`` (declined) above
     :data:`MAX_CELLS` region cells, or when HiGHS does not prove the LP
     optimum within ``time_limit`` seconds."""
@@ -181,8 +196,13 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
         return None
     if cuts:
         need = _needs(tiles ^ target, (x0, y0), st, w, ri)
+        held = np.ones(ncell, dtype=bool)
+        if standing:
+            held[:] = False
+            for c in tiles:
+                held[(c[1] - y0) * w + (c[0] - x0)] = True
         for _ in range(max_rounds):
-            rows = _violated_cuts(lp.x, st, need, w, h, ri)
+            rows = _violated_cuts(lp.x, st, need, held, ri)
             if not rows:
                 break
             lp.add_cuts(rows)
@@ -256,45 +276,55 @@ def _needs(misplaced, origin: tuple[int, int], st: _Structure, w: int,
 
 
 def _violated_cuts(x: np.ndarray, st: _Structure, need: list[np.ndarray],
-                   w: int, h: int, ri: int) -> list[np.ndarray]:
-    """Walk cuts the LP point violates: for each needed neighbour set N,
-    a minimum r–N cut of the traversal flow below 1 gives the cells X
-    (the sink side, ⊇ N, r ∉ X) and the row Σ_{t into X} ≥ 1."""
+                   held: np.ndarray, ri: int) -> list[np.ndarray]:
+    """Walk cuts (row 5) the LP point violates: for each needed neighbour
+    set N, a minimum cut K between r and N's cells in the split graph
+    (cells not ``held`` split by their drops), when its weight is below
+    1, gives the row Σ_{t ∈ K} t + Σ_{c split in K} drops into c ≥ 1."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import breadth_first_order, maximum_flow
 
-    ncell = w * h
+    ncell = len(held)
+    empty = np.nonzero(~held)[0]
+    # node ids: cell c is c⁻ (= c⁺ when held); c⁺ of a split cell is
+    # ncell + its rank among the split cells; the sink is last.
+    out_node = np.arange(ncell)
+    out_node[empty] = ncell + np.arange(len(empty))
+    nn = ncell + len(empty)
+    sink = nn
     t = x[: 4 * ncell].reshape(ncell, 4)
     src, dst, cap = [], [], []
-    for k, (dx, dy) in enumerate(_DIRS):
+    for k in range(4):
         i = np.nonzero(t[:, k] > 1e-9)[0]
-        src.append(i)
-        dst.append(i + dy * w + dx)
+        src.append(out_node[i])
+        dst.append(st.nbr[i, k])
         cap.append(t[i, k])
+    if len(empty):
+        drops = (st.drops_into @ x)[empty]
+        keep = drops > 1e-9
+        src.append(empty[keep])
+        dst.append(out_node[empty[keep]])
+        cap.append(drops[keep])
     scale = 1 << 20
-    sink = ncell
-    # One graph per round: the traversal arcs, and an arc c → sink for
+    # One graph per round: the weighted arcs, and an arc c⁺ → sink for
     # every cell c whose capacity is set per needed set N (0 elsewhere).
-    src_a = np.concatenate([*src, np.arange(ncell)])
+    src_a = np.concatenate([*src, out_node])
     dst_a = np.concatenate([*dst, np.full(ncell, sink)])
     cap_a = np.concatenate(cap)
     icap = np.floor(np.minimum(cap_a, 1000.0) * scale).astype(np.int32)
     g = csr_matrix((np.concatenate([icap, np.ones(ncell, np.int32)]),
-                    (src_a, dst_a)), shape=(ncell + 1, ncell + 1))
+                    (src_a, dst_a)), shape=(nn + 1, nn + 1))
     g.sum_duplicates()
     g.sort_indices()
-    # position of each c → sink arc in g.data (sink is the last column)
-    sink_pos = g.indptr[1:ncell + 1] - 1
+    # position of each c⁺ → sink arc in g.data (sink is the last column)
+    sink_pos = g.indptr[out_node + 1] - 1
     base = g.data.copy()
     base[sink_pos] = 0
     rows = []
     seen: set[bytes] = set()
-    covered: list[np.ndarray] = []
     ok = st.nbr >= 0
     nbr0 = np.where(ok, st.nbr, 0)
     for nb in need:
-        if any(xs[nb].all() for xs in covered):
-            continue           # a cut of this round already separates N
         g.data = base.copy()
         g.data[sink_pos[nb]] = 4 * scale
         res = maximum_flow(g, ri, sink)
@@ -303,15 +333,20 @@ def _violated_cuts(x: np.ndarray, st: _Structure, need: list[np.ndarray],
         resid = g - res.flow
         resid.data = (resid.data > 0).astype(np.int8)
         resid.eliminate_zeros()
-        reach = np.zeros(ncell + 1, dtype=bool)
+        reach = np.zeros(nn + 1, dtype=bool)
         reach[breadth_first_order(resid, ri, directed=True,
                                   return_predecessors=False)] = True
         if reach[sink]:
             continue
-        xs = ~reach[:ncell]
-        covered.append(xs)
-        into = ok & ~xs[:, None] & xs[nbr0]
-        row = np.nonzero(into.ravel())[0]        # 4·i + k, i ∉ X → X
+        in_r, out_r = reach[:ncell], reach[out_node]
+        # traversals c → q with c⁺ on r's side and q⁻ not (4·c + k) ...
+        into = ok & out_r[:, None] & ~in_r[nbr0]
+        parts = [np.nonzero(into.ravel())[0]]
+        # ... and the drops into every split cell cut between c⁻ and c⁺
+        for c in np.nonzero(in_r & ~out_r)[0]:
+            a, b = st.drops_into.indptr[c:c + 2]
+            parts.append(st.drops_into.indices[a:b])
+        row = np.sort(np.concatenate(parts))
         key = row.tobytes()
         if len(row) and key not in seen:
             seen.add(key)
@@ -336,6 +371,7 @@ class _Structure:
     cell_row: np.ndarray
     side_rows: tuple[list[int], ...]
     nbr: np.ndarray
+    drops_into: Any          # cells × variables: the drops into each cell
 
 
 @lru_cache(maxsize=64)
@@ -362,7 +398,7 @@ def _structure(w: int, h: int, tcells: tuple[int, ...]) -> _Structure:
     def v(base: int, i: int, k: int) -> int:
         return base + 4 * i + k
 
-    eqs, ubs = _Rows(), _Rows()
+    eqs, ubs, drops = _Rows(), _Rows(), _Rows()
     eq, ub = eqs.add, ubs.add
     robot_row = np.zeros(ncell, dtype=np.int64)
     hand_row = np.zeros(ncell, dtype=np.int64)
@@ -397,6 +433,7 @@ def _structure(w: int, h: int, tcells: tuple[int, ...]) -> _Structure:
         cell_row[i] = len(eqs.b)
         eq([*[(a, 1.0) for a in pk_by], *[(a, 1.0) for a in selfp],
             *[(a, -1.0) for a in dr_by], *[(a, -1.0) for a in selfd]], 0.0)
+        drops.add([(a, 1.0) for a in (*dr_by, *selfd)], 0.0)
         for k in ks:
             ub([(v(L_, i, k), 1.0), (v(T_, i, k), -1.0)], 0.0)
         if i in bpos:
@@ -414,4 +451,4 @@ def _structure(w: int, h: int, tcells: tuple[int, ...]) -> _Structure:
     return _Structure(nv, (T_, L_, DR, PK, PS, DS, END), eqs.matrix(nv),
                       ubs.matrix(nv), len(eqs.b), len(ubs.b),
                       np.array(fixed, dtype=np.int64), robot_row, hand_row,
-                      cell_row, tuple(side_rows), nbr)
+                      cell_row, tuple(side_rows), nbr, drops.matrix(nv))

@@ -549,7 +549,7 @@ def test_flow_lp_strictly_stronger_somewhere_and_declines_large():
     from lower_bounds.flow_lp import MAX_CELLS, flow_lp_bound
 
     rng = random.Random(31)
-    stronger = raised = 0
+    stronger = raised = stood = 0
     for k in range(40):
         inst = random_instance(rng.randint(4, 6), rng, KINDS[k % 3])
         vals = all_bounds(inst)
@@ -560,8 +560,10 @@ def test_flow_lp_strictly_stronger_somewhere_and_declines_large():
         plain = flow_lp_bound(inst, cuts=False)
         assert plain <= lp + EPS
         raised += lp > plain + EPS
+        stood += lp > flow_lp_bound(inst, standing=False) + EPS
     assert stronger >= 5
     assert raised >= 3      # the walk cuts (row 5) bite
+    assert stood >= 3       # ... more so when empty cells need a drop
     side = int(MAX_CELLS ** 0.5) + 2
     wide = Instance(start={(0, 0), (1, 0)},
                     target={(side, side), (side + 1, side)})
