@@ -21,7 +21,11 @@ from collections.abc import Callable
 
 from instances.cost import CostModel
 from instances.instance import Instance
-from lower_bounds.flow_lp import flow_lp_bound
+from lower_bounds.flow_lp import (
+    FlowPotential,
+    flow_lp_bound,
+    flow_lp_potential,
+)
 from lower_bounds.marginal import marginal_bound
 from lower_bounds.matching import (
     count_bound,
@@ -94,9 +98,9 @@ def best_lower_bound(instance: Instance, state: State | None = None,
 
 
 __all__ = [
-    "BOUNDS", "State", "TSPBaseline", "all_bounds", "best_lower_bound",
-    "carried_cost", "closure", "count_bound", "count_far_bound",
-    "flow_lp_bound",
+    "BOUNDS", "FlowPotential", "State", "TSPBaseline", "all_bounds",
+    "best_lower_bound", "carried_cost", "closure", "count_bound",
+    "count_far_bound", "flow_lp_bound", "flow_lp_potential",
     "l1_alpha", "l1_matching_bound", "marginal_bound", "moment_bound",
     "potential_bound",
     "trip_cost", "trip_matching_bound", "tsp_nbhd_bound", "tsp_paper",

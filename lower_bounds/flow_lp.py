@@ -74,6 +74,11 @@ circulation may still supply stops anywhere), and that a cell holds one
 tile at a time (an optimal point may drop into an occupied cell whose
 tile is lifted later).
 
+*Potential.* The duals of a solved LP bound the LP of every other state
+on the same region from below (only the right-hand sides change), so
+:func:`flow_lp_potential` turns one solve into a linear lower bound for
+all states: exact A* adds it to its heuristic.
+
 *Measured* (``benchmarks/bench_root_bounds.py --sections small``, 53
 random instances with proven optima, n = 6 / 8 / 10): bound ÷ OPT
 0.982 / 0.955 / 0.940 with the walk cuts through split empty cells,
@@ -154,6 +159,150 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
     state, cost = resolve(instance, state, cost)
     if state.is_goal(instance):
         return 0.0
+    sol = _solve(instance, state, cost, margin, time_limit, cuts,
+                 max_rounds, standing)
+    if sol is None:
+        return None
+    val = sol.value - 1e-6   # solver tolerance
+    weights = (cost.move_empty, cost.move_loaded, cost.pickup, cost.dropoff)
+    if all(float(q).is_integer() for q in weights):
+        val = float(np.ceil(val))  # every schedule costs an integer
+    return max(val, 0.0)
+
+
+#: Subtracted from a potential's value: HiGHS' dual feasibility tolerance
+#: (1e-7) times a generous count of operations.
+POTENTIAL_TOL = 1e-4
+
+
+@dataclass(frozen=True)
+class FlowPotential:
+    """A linear lower bound on the cost-to-go of *every* state, from the
+    duals of one solved flow LP (:func:`flow_lp_potential`).
+
+    ``value(tiles, robot, carrying)`` = ``const + Σ_{c ∈ tiles} tile[c̄]
+    + robot[r̄] + carrying·carry[r̄] + Σ_k w_k·[cut k holds]`` with c̄ the
+    clamp of c into the LP's region, minus :data:`POTENTIAL_TOL`.
+
+    *Proof.* The LP of any state s on this region and target (rows 1–4;
+    the clamp maps every state and schedule into it, see the module
+    docstring) differs from the solved one only in its right-hand side
+    b(s), which is linear in the indicators above. Its cut rows stay valid
+    rows for s with right-hand side 1 when their premise holds in s (m
+    misplaced in s, the robot on a cell whose both nodes lie on r's side
+    of the cut, no tile of s clamped onto a split cell of the cut: then
+    every walk of s to N(m) crosses the cut as in row 5's proof), and with
+    right-hand side 0 otherwise (trivially). The duals y are feasible for
+    the dual of every such LP (same columns, bounds and rows), so by weak
+    duality y·b(s) ≤ LP(s) ≤ OPT(s). Tight (up to the tolerance) at the
+    state it was solved for; a state far from it gets a weaker value
+    (measured 0.43–0.67 of the cost-to-go on random reachable states of
+    n = 5–6, against 0.82–0.89 for ``moment``), but along an optimal plan
+    from there ``g + value`` stays at 0.92–1.00 of OPT, which is where a
+    search needs it.
+    """
+
+    origin: tuple[int, int]
+    w: int
+    h: int
+    const: float
+    tile: np.ndarray
+    robot: np.ndarray
+    carry: np.ndarray
+    target: frozenset
+    cut_w: np.ndarray
+    cut_m: tuple
+    cut_robot: np.ndarray
+    cut_split: tuple
+    root: float
+
+    def index(self, c) -> int:
+        """The region cell that ``c`` is clamped to."""
+        x0, y0 = self.origin
+        x = min(max(c[0] - x0, 0), self.w - 1)
+        y = min(max(c[1] - y0, 0), self.h - 1)
+        return y * self.w + x
+
+    def value(self, tiles, robot, carrying: bool = False) -> float:
+        """The bound for the state ``(tiles, robot, carrying)``."""
+        ri = self.index(robot)
+        v = self.const + self.robot[ri]
+        if carrying:
+            v += self.carry[ri]
+        held = np.zeros(self.w * self.h, dtype=bool)
+        for c in tiles:
+            i = self.index(c)
+            held[i] = True
+            v += self.tile[i]
+        for k in range(len(self.cut_w)):
+            m = self.cut_m[k]
+            if (self.cut_robot[k, ri] and not held[self.cut_split[k]].any()
+                    and (m in tiles) != (m in self.target)):
+                v += self.cut_w[k]
+        return float(v) - POTENTIAL_TOL
+
+
+def flow_lp_potential(instance: Instance, state: State | None = None,
+                      cost: CostModel | None = None, margin: int = 2,
+                      time_limit: float = TIME_LIMIT, cuts: bool = True,
+                      max_rounds: int = 40, standing: bool = True
+                      ) -> FlowPotential | None:
+    """The flow LP of ``state`` (default: the start) as a
+    :class:`FlowPotential` for every state; ``None`` when the LP is
+    declined or unsolved, or HiGHS' duals are not dual feasible within
+    1e-7."""
+    state, cost = resolve(instance, state, cost)
+    if state.is_goal(instance):
+        return None
+    sol = _solve(instance, state, cost, margin, time_limit, cuts,
+                 max_rounds, standing)
+    if sol is None:
+        return None
+    st, y = sol.st, sol.duals
+    ne, nu = st.n_eq, st.n_ub
+    ye, yu, yc = y[:ne], y[ne:ne + nu], y[ne + nu:]
+    if (len(yc) != len(sol.cut_meta) or (yu > 1e-7).any()
+            or (yc < -1e-7).any()):
+        return None
+    ncell = sol.w * sol.h
+    side = np.zeros(ncell)
+    for i, rows in enumerate(st.side_rows):
+        if rows:
+            side[i] = yu[rows].sum()
+    x0, y0 = sol.origin
+    tcells = [(c[1] - y0) * sol.w + (c[0] - x0) for c in instance.target]
+    keep = [k for k in range(len(yc)) if yc[k] > 1e-12]
+    cell = [(i % sol.w + x0, i // sol.w + y0) for i in range(ncell)]
+    meta = [sol.cut_meta[k] for k in keep]
+    return FlowPotential(
+        sol.origin, sol.w, sol.h,
+        float(ye[-1] - ye[st.cell_row[tcells]].sum()),
+        ye[st.cell_row].copy(), -ye[st.robot_row] + side,
+        -ye[st.hand_row], frozenset(instance.target),
+        yc[keep].copy(), tuple(cell[m] for m, _, _ in meta),
+        (np.array([a for _, a, _ in meta], dtype=bool).reshape(
+            len(meta), ncell)),
+        tuple(np.asarray(c, dtype=np.int64) for _, _, c in meta),
+        float(sol.value))
+
+
+@dataclass
+class _Solved:
+    """One solved LP: its value, the region and, per row, the duals of
+    the last round HiGHS finished; per cut row its premise."""
+
+    value: float
+    origin: tuple[int, int]
+    w: int
+    h: int
+    st: _Structure
+    duals: np.ndarray
+    cut_meta: list[tuple[int, np.ndarray, np.ndarray]]
+
+
+def _solve(instance: Instance, state: State, cost: CostModel, margin: int,
+           time_limit: float, cuts: bool, max_rounds: int,
+           standing: bool) -> _Solved | None:
     tiles, target, r = state.tiles, instance.target, state.robot
     pts = [*tiles, *target, r]
     x0 = min(p[0] for p in pts) - margin
@@ -194,6 +343,8 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
     val = lp.solve(deadline)
     if val is None:
         return None
+    duals = lp.duals()
+    meta: list[tuple[int, np.ndarray, np.ndarray]] = []
     if cuts:
         need = _needs(tiles ^ target, (x0, y0), st, w, ri)
         held = np.ones(ncell, dtype=bool)
@@ -202,7 +353,7 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
             for c in tiles:
                 held[(c[1] - y0) * w + (c[0] - x0)] = True
         for _ in range(max_rounds):
-            rows = _violated_cuts(lp.x, st, need, held, ri)
+            rows, new_meta = _violated_cuts(lp.x, st, need, held, ri)
             if not rows:
                 break
             lp.add_cuts(rows)
@@ -210,11 +361,9 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
             if v is None:
                 break          # keep the last proven value
             val = v
-    val -= 1e-6   # solver tolerance
-    weights = (me, ml, cost.pickup, cost.dropoff)
-    if all(float(q).is_integer() for q in weights):
-        val = float(np.ceil(val))  # every schedule costs an integer
-    return max(val, 0.0)
+            meta += new_meta
+            duals = lp.duals()
+    return _Solved(val, (x0, y0), w, h, st, duals, meta)
 
 
 class _Lp:
@@ -249,6 +398,11 @@ class _Lp:
         self.x = np.asarray(self.h.getSolution().col_value)
         return float(self.h.getInfo().objective_function_value)
 
+    def duals(self) -> np.ndarray:
+        """The row duals of the last solve (equality rows, side rows, cut
+        rows in order): ``Σ duals · rhs`` is the LP value."""
+        return np.asarray(self.h.getSolution().row_dual, dtype=float)
+
     def add_cuts(self, rows: list[np.ndarray]) -> None:
         """``Σ_{j ∈ row} x_j ≥ 1`` for each row (then re-solved from the
         current basis, without presolve)."""
@@ -261,26 +415,30 @@ class _Lp:
 
 
 def _needs(misplaced, origin: tuple[int, int], st: _Structure, w: int,
-           ri: int) -> list[np.ndarray]:
+           ri: int) -> list[tuple[int, np.ndarray]]:
     """For every misplaced cell m (a pickup from it or a drop into it is
-    due) whose neighbours do not hold the robot: its neighbours' indices
-    in the region (the robot must stand on one of them)."""
+    due) whose neighbours do not hold the robot: m's index and its
+    neighbours' indices in the region (the robot must stand on one)."""
     x0, y0 = origin
     out = []
-    for (x, y) in misplaced:
-        row = st.nbr[(y - y0) * w + (x - x0)]
+    for (x, y) in sorted(misplaced):
+        m = (y - y0) * w + (x - x0)
+        row = st.nbr[m]
         nb = row[row >= 0]
         if ri not in nb:
-            out.append(nb)
+            out.append((m, nb))
     return out
 
 
-def _violated_cuts(x: np.ndarray, st: _Structure, need: list[np.ndarray],
-                   held: np.ndarray, ri: int) -> list[np.ndarray]:
+def _violated_cuts(x: np.ndarray, st: _Structure,
+                   need: list[tuple[int, np.ndarray]], held: np.ndarray,
+                   ri: int) -> tuple[list[np.ndarray], list[tuple]]:
     """Walk cuts (row 5) the LP point violates: for each needed neighbour
     set N, a minimum cut K between r and N's cells in the split graph
     (cells not ``held`` split by their drops), when its weight is below
-    1, gives the row Σ_{t ∈ K} t + Σ_{c split in K} drops into c ≥ 1."""
+    1, gives the row Σ_{t ∈ K} t + Σ_{c split in K} drops into c ≥ 1.
+    Also, per row, its premise ``(m, cells whose both nodes are on r's
+    side, the split cells cut)``."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import breadth_first_order, maximum_flow
 
@@ -320,11 +478,11 @@ def _violated_cuts(x: np.ndarray, st: _Structure, need: list[np.ndarray],
     sink_pos = g.indptr[out_node + 1] - 1
     base = g.data.copy()
     base[sink_pos] = 0
-    rows = []
+    rows, meta = [], []
     seen: set[bytes] = set()
     ok = st.nbr >= 0
     nbr0 = np.where(ok, st.nbr, 0)
-    for nb in need:
+    for m, nb in need:
         g.data = base.copy()
         g.data[sink_pos[nb]] = 4 * scale
         res = maximum_flow(g, ri, sink)
@@ -343,7 +501,8 @@ def _violated_cuts(x: np.ndarray, st: _Structure, need: list[np.ndarray],
         into = ok & out_r[:, None] & ~in_r[nbr0]
         parts = [np.nonzero(into.ravel())[0]]
         # ... and the drops into every split cell cut between c⁻ and c⁺
-        for c in np.nonzero(in_r & ~out_r)[0]:
+        cut_split = np.nonzero(in_r & ~out_r)[0]
+        for c in cut_split:
             a, b = st.drops_into.indptr[c:c + 2]
             parts.append(st.drops_into.indices[a:b])
         row = np.sort(np.concatenate(parts))
@@ -351,7 +510,8 @@ def _violated_cuts(x: np.ndarray, st: _Structure, need: list[np.ndarray],
         if len(row) and key not in seen:
             seen.add(key)
             rows.append(row)
-    return rows
+            meta.append((m, in_r & out_r, cut_split))
+    return rows, meta
 
 
 @dataclass(frozen=True)

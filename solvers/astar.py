@@ -18,7 +18,8 @@ since otherwise an empty walk on ``C ⊇ C∖{p}`` is never worse. The goal is
 
 Heuristic (admissible for any :class:`~instances.cost.CostModel`)
 -----------------------------------------------------------------
-``h(C, r) = max(M(C), CF(C, r), moment)`` with ``Out = C∖T``, ``In = T∖C``:
+``h(C, r) = max(M(C), CF(C, r), moment, potential)`` with ``Out = C∖T``,
+``In = T∖C``:
 
 * ``M(C)``: min-cost perfect matching ``Out → In`` under the trip metric
   ``L(d) = min_{k≥1} k·(pk+dp) + ml·max(d − 2k, d mod 2)`` (``L(0) = 0``),
@@ -41,6 +42,13 @@ Heuristic (admissible for any :class:`~instances.cost.CostModel`)
   cheaply; the termination test (open minimum ≥ incumbent) needs
   admissibility only. In the weighted anytime mode it finds better
   incumbents (n = 20: 254 vs 275, 599 vs 636, 119 vs 139 after 20 s).
+
+* ``potential`` (``lp_potential``, on with ``root_bounds``): the flow LP
+  of the start solved once, its duals read as a linear function of the
+  state (:class:`lower_bounds.flow_lp.FlowPotential`, valid for every
+  state by weak duality). Exact at the root, weaker away from it; on
+  n = 8 separated instances it cuts the expansions by about 40 %, on
+  two-bisector ones by about 5 %.
 
 The three terms are computed together by one compiled kernel per popped
 state (:func:`solvers.astar_kernels.state_bounds`, numba; each kernel is
@@ -95,7 +103,7 @@ Incumbents: the cheapest of ``initial``, GLC's and CH2C's schedules;
 with ``weight = 1`` and a time limit, a warm start gets ``warm = 10 %``
 of the limit first: half of it a weighted run (``warm_weight = 2``), the
 other half (``warm_lns``) large-neighbourhood search with exact A*
-windows on that run's schedule (:func:`solvers.lns.improve`). Its
+windows on that run's schedule (:func:`solvers.windows.improve`). Its
 schedule seeds the exact run; on a timeout it is usually what is
 returned (n = 12, separated #0, #3 and two-bisector #1 of
 ``bench_astar.py``: cost ÷ bound 1.15, 1.14, 1.17 instead of 1.29, 1.32,
@@ -147,6 +155,7 @@ from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
 from instances.verify import verify
 from lower_bounds.moment import GRID_MAX
 from solvers import astar_kernels as _k
+from solvers.windows import improve
 
 _SH = 12            # robot index bits in a state key
 _MAXCELLS = 1 << _SH
@@ -317,6 +326,7 @@ class _Search:
         self.dominated = 0
         self.stop_reason = ""
         self.extra_root = 0.0  # e.g. lower_bounds.best_lower_bound
+        self.potential = None  # a lower_bounds.flow_lp.FlowPotential
 
     # ------------------------------------------------------------ bounds
     def bounds(self, mask: int, r: int) -> tuple[float, float]:
@@ -343,7 +353,12 @@ class _Search:
             self.mcache[mask] = m
         cf = (self.pk * out.bit_count() + self.dp * inn.bit_count()
               + self.mm * far)
-        return m, max(m, cf, mom)
+        h = max(m, cf, mom)
+        if self.potential is not None:
+            cells = self.grid.cells
+            h = max(h, self.potential.value(
+                frozenset(cells[i] for i in _bits(mask)), cells[r]))
+        return m, h
 
     def M(self, mask: int) -> float:
         v = self.mcache.get(mask)
@@ -710,15 +725,14 @@ def _seed_schedule(instance: Instance, cost: CostModel,
 
 def _polish(instance: Instance, cost: CostModel, sched: Schedule,
             deadline: float, now: Any) -> tuple[Schedule, dict[str, Any]]:
-    """LNS windows (:func:`solvers.lns.improve`) on ``sched`` until
-    ``deadline``; the input schedule if anything goes wrong."""
-    from solvers.lns import improve
-
+    """Exact-A* windows (:func:`solvers.windows.improve`) on ``sched``
+    until ``deadline``; the input schedule if anything goes wrong."""
     if now() >= deadline:
         return sched, {}
     try:
         return improve(instance, sched, cost, deadline=deadline,
-                       window_time=0.5, clock=now)
+                       window_time=0.5, clock=now,
+                       solve_window=astar_window)
     except Exception:  # polishing must never stop the exact search
         return sched, {}
 
@@ -742,7 +756,8 @@ def _new_search(engine: str, instance: Instance, cost: CostModel,
                 weight: float, decay: float, max_states: int | None,
                 deadline: float | None, region: bool, moment: bool,
                 clock: Any, extra: float, sched: Schedule | None,
-                sched_cost: float, upper: float | None) -> tuple[Any, str]:
+                sched_cost: float, upper: float | None,
+                potential: Any = None) -> tuple[Any, str]:
     """A search with its incumbent set: the compiled core
     (:class:`solvers.astar_core.CoreSearch`) unless ``engine`` is
     ``"python"`` or the instance does not fit it (then :class:`_Search`,
@@ -756,6 +771,7 @@ def _new_search(engine: str, instance: Instance, cost: CostModel,
                         region, moment)
         cs.clock = clock
         cs.extra_root = extra
+        cs.potential = potential
         _setup(cs, sched, sched_cost, upper)  # type: ignore[arg-type]
         if cs.prepare():
             return cs, ""
@@ -764,6 +780,7 @@ def _new_search(engine: str, instance: Instance, cost: CostModel,
                 max_states or MAX_STATES["python"], deadline, region, moment)
     s.clock = clock
     s.extra_root = extra
+    s.potential = potential
     _setup(s, sched, sched_cost, upper)
     return s, why
 
@@ -808,6 +825,32 @@ def _library_bound(instance: Instance, cost: CostModel,
     return float(vals[name]), name
 
 
+def _root_potential(instance: Instance, cost: CostModel,
+                    time_limit: float | None) -> Any:
+    """The flow-LP potential of the start, or ``None`` (declined,
+    unsolved within ``time_limit``, or the bounds package missing)."""
+    try:
+        from lower_bounds.flow_lp import TIME_LIMIT, flow_lp_potential
+    except ImportError:
+        return None
+    lim = TIME_LIMIT if time_limit is None else min(TIME_LIMIT, time_limit)
+    if lim <= 0:
+        return None
+    try:
+        return flow_lp_potential(instance, cost=cost, time_limit=lim)
+    except Exception:  # a broken bound must not stop A*
+        return None
+
+
+def astar_window(instance: Instance, cost: CostModel, time_limit: float,
+                 initial: Schedule, clock: str) -> Result:
+    """The window solver of :func:`solvers.windows.improve`: exact A* from
+    ``initial`` (its upper bound) without a warm start or root bounds."""
+    return astar(instance, cost=cost, time_limit=time_limit,
+                 initial=initial, use_glc=False, warm=0.0,
+                 root_bounds=False, clock=clock)
+
+
 def astar(instance: Instance, *, cost: CostModel | None = None,
           time_limit: float | None = None, seed: int = 0,
           max_states: int | None = None, upper: float | None = None,
@@ -818,6 +861,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
           warm: float = 0.1, warm_weight: float = 2.0,
           warm_lns: float = 0.5,
           moment: bool = True, engine: str = "auto",
+          lp_potential: bool | None = None,
           **params: Any) -> Result:
     """Exact (``weight = 1``) or bounded-suboptimal A* scheduler.
 
@@ -857,7 +901,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         Weight of the warm-start run.
     warm_lns : float
         Share of the warm-start time given to large-neighbourhood search
-        (:func:`solvers.lns.improve`: exact A* on windows of consecutive
+        (:func:`solvers.windows.improve`: exact A* on windows of consecutive
         trips) on the weighted run's schedule, after that run. It only
         improves the incumbent (a verified schedule, never the proof); on
         n = 12 separated and two-bisector instances 3 s of it cut the
@@ -883,6 +927,13 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         upper bound gives a proven region it supports, else the Python
         search; ``"python"`` forces the reference. ``meta["engine"]``
         records which one ran (the exact run's).
+    lp_potential : bool, optional
+        Add the flow-LP potential of the start
+        (:func:`lower_bounds.flow_lp.flow_lp_potential`: the root LP's
+        duals, a linear bound valid for every state) to the heuristic's
+        maximum; default: with ``root_bounds``. It takes one LP solve
+        (a tenth of the time limit at most) and about a microsecond per
+        state. ``meta["potential"]`` says whether it ran.
 
     Returns
     -------
@@ -921,6 +972,10 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
             instance, cost, None if time_limit is None else 0.2 * time_limit)
     else:
         extra, extra_src = 0.0, None
+    potential = None
+    if lp_potential or (lp_potential is None and root_bounds):
+        potential = _root_potential(
+            instance, cost, None if time_limit is None else 0.1 * time_limit)
     seed_cost = math.inf
     if seed_sched is not None:
         seed_cost = verify(instance, seed_sched, cost).cost
@@ -937,7 +992,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         ws, _why = _new_search(engine, instance, cost, warm_weight, 1.0,
                                max_states, w_end,
                                region, moment, now, extra, seed_sched,
-                               seed_cost, upper)
+                               seed_cost, upper, potential)
         wproved, _ = _safe_run(ws)
         if ws.inc_key is not None:
             wsched = ws.schedule_of(ws.inc_key)
@@ -964,7 +1019,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         ws = None  # free the warm run's tables before the exact run
         s, why = _new_search(engine, instance, cost, weight, decay,
                              max_states, deadline, region, moment, now,
-                             extra, seed_sched, seed_cost, upper)
+                             extra, seed_sched, seed_cost, upper, potential)
         proved, lb = _safe_run(s)
     sched = s.inc_sched  # the seed schedule, if any
     if s.inc_key is not None:
@@ -977,6 +1032,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         "root_bound_source": extra_src if extra_src and extra >= getattr(
             s, "root_bound", 0.0) - _EPS else "heuristic",
         "final_weight": s.w,
+        "potential": potential is not None,
         "seed_source": seed_src or None,
         "seed_cost": None if seed_cost == math.inf else seed_cost,
         "warm_cost": warm_cost,

@@ -72,6 +72,7 @@ from instances.geometry import Cell, neighbours
 from instances.instance import Instance
 from instances.jit import HAVE_NUMBA, njit
 from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
+from lower_bounds.flow_lp import POTENTIAL_TOL
 from lower_bounds.moment import GRID_MAX
 from solvers import astar_kernels as _k
 
@@ -206,10 +207,39 @@ def _pop(hf, hg, hs, hx, n):
 
 # ------------------------------------------------------------- heuristic
 @njit(cache=True)
-def _bounds(row, r, xy, inT, tcells, inC, stamp, m_known, fp, ip, mom):
+def _potential(row, r, inT, inC, stamp, pot):
+    """The flow-LP potential (:class:`lower_bounds.flow_lp.FlowPotential`)
+    of the tiles ``row`` and robot ``r`` from its universe tables
+    ``pot = (pv, pt, pr, kw, km, kr, kptr, kidx)``: ``pv[0]`` the constant
+    (tolerance included), per cell the tile and robot terms, per cut its
+    weight, premise cell, robot cells and the cells that must be empty."""
+    pv, pt, pr, kw, km, kr, kptr, kidx = pot
+    v = pv[0] + pr[r]
+    for j in range(row.shape[0]):
+        v += pt[row[j]]
+    for k in range(kw.shape[0]):
+        if not kr[k, r]:
+            continue
+        m = km[k]
+        if (inC[m] == stamp) == inT[m]:
+            continue
+        ok = True
+        for q in range(kptr[k], kptr[k + 1]):
+            if inC[kidx[q]] == stamp:
+                ok = False
+                break
+        if ok:
+            v += kw[k]
+    return v
+
+
+@njit(cache=True)
+def _bounds(row, r, xy, inT, tcells, inC, stamp, m_known, fp, ip, mom,
+            pot):
     """``(M(C), h(C, r))`` for the tiles ``row`` (``inC[c] == stamp``):
     :func:`solvers.astar_kernels.bounds_xy` plus the count part of
-    count_far; the moment term only when ``mom``."""
+    count_far; the moment term and the flow-LP potential (when
+    ``pot[0][1] != 0``) only when ``mom``."""
     me, ml, pk, dp = fp[0], fp[1], fp[2], fp[3]
     n = row.shape[0]
     k = 0
@@ -241,6 +271,10 @@ def _bounds(row, r, xy, inT, tcells, inC, stamp, m_known, fp, ip, mom):
         h = cf
     if mv > h:
         h = mv
+    if mom and pot[0][1] != 0:
+        pv = _potential(row, r, inT, inC, stamp, pot)
+        if pv > h:
+            h = pv
     return m, h
 
 
@@ -269,7 +303,7 @@ def _local_bfs(adj, n, src, skip, dist, queue):
 
 # ---------------------------------------------------------------- search
 @njit(cache=True)
-def _root(xy, inT, tcells, zob, fp, ip, fs, ist, srow, r0,
+def _root(xy, inT, tcells, zob, fp, ip, fs, ist, srow, r0, pot,
           mk_c, mk_M, mk_h, mk_tab, st_m, st_r, st_g, st_par, st_p, st_h,
           st_v, st_tab, hf, hg, hs, hx):
     """Insert the start mask and state; push the root; ``(M(S), h0)``."""
@@ -283,7 +317,7 @@ def _root(xy, inT, tcells, zob, fp, ip, fs, ist, srow, r0,
     mk_c[0, :] = srow
     mk_h[0] = h
     m, h0 = _bounds(srow, r0, xy, inT, tcells, inC, 1, -1.0, fp, ip,
-                    True)
+                    True, pot)
     mk_M[0] = m
     mk_tab[h & (mk_tab.shape[0] - 1)] = 0
     sh = _state_hash(0, r0)
@@ -303,7 +337,7 @@ def _root(xy, inT, tcells, zob, fp, ip, fs, ist, srow, r0,
 
 @njit(cache=True)
 def _run_chunk(xy, nb, exc, inT, tcells, zob, fp, ip, fs, ist, budget,
-               mk_c, mk_M, mk_h, mk_tab, st_m, st_r, st_g, st_par, st_p,
+               pot, mk_c, mk_M, mk_h, mk_tab, st_m, st_r, st_g, st_par, st_p,
                st_h, st_v, st_tab, hf, hg, hs, hx):
     """Pop up to ``budget`` states. Returns 0 (budget used), 1 (proved:
     the open minimum reached the incumbent), 2 (open list exhausted),
@@ -385,7 +419,7 @@ def _run_chunk(xy, nb, exc, inT, tcells, zob, fp, ip, fs, ist, budget,
                     continue
             elif ex == 0 and ip[4] != 0:
                 m, hx_ = _bounds(row, r, xy, inT, tcells, inC, stamp,
-                                 mk_M[mid], fp, ip, False)
+                                 mk_M[mid], fp, ip, False, pot)
                 mk_M[mid] = m
                 f2 = g + w * hx_
                 if f2 > f + _EPS:
@@ -395,7 +429,7 @@ def _run_chunk(xy, nb, exc, inT, tcells, zob, fp, ip, fs, ist, budget,
                     continue
             if st_v[sid] < 0:
                 m, hx_ = _bounds(row, r, xy, inT, tcells, inC, stamp,
-                                 mk_M[mid], fp, ip, True)
+                                 mk_M[mid], fp, ip, True, pot)
                 mk_M[mid] = m
                 st_v[sid] = hx_
             f2 = g + w * st_v[sid]
@@ -408,7 +442,7 @@ def _run_chunk(xy, nb, exc, inT, tcells, zob, fp, ip, fs, ist, budget,
         Mc = mk_M[mid]
         if Mc < 0:
             Mc, _h = _bounds(row, r, xy, inT, tcells, inC, stamp, -1.0,
-                             fp, ip, False)
+                             fp, ip, False, pot)
             mk_M[mid] = Mc
         UB = fs[_UB]
         thresh = UB - _EPS if has else UB + _EPS
@@ -676,6 +710,44 @@ def _lvec(d: np.ndarray, pd: float, ml: float) -> np.ndarray:
     return np.where(d == 0, 0.0, np.minimum(a, b))
 
 
+def _pot_tables(pot: Any, cells: list[Cell], index: dict[Cell, int],
+                inT: np.ndarray) -> tuple:
+    """:func:`_potential`'s tables of a FlowPotential over the cell
+    universe (all zero and switched off for ``None``). A cut whose premise
+    cell lies outside the universe never holds (no tile reaches it and it
+    is not a target) and is left out."""
+    ncell = len(cells)
+    pv = np.zeros(2)
+    pt = np.zeros(ncell)
+    pr = np.zeros(ncell)
+    if pot is None:
+        return (pv, pt, pr, np.zeros(0), np.zeros(0, np.int64),
+                np.zeros((0, ncell), np.bool_), np.zeros(1, np.int64),
+                np.zeros(0, np.int64))
+    reg = np.array([pot.index(c) for c in cells], dtype=np.int64)
+    pv[0] = pot.const - POTENTIAL_TOL
+    pv[1] = 1.0
+    pt[:] = pot.tile[reg]
+    pr[:] = pot.robot[reg]
+    kw, km, kr, kidx, kptr = [], [], [], [], [0]
+    for k in range(len(pot.cut_w)):
+        m = index.get(pot.cut_m[k])
+        if m is None:
+            continue
+        split = np.zeros(pot.w * pot.h, dtype=bool)
+        split[pot.cut_split[k]] = True
+        kw.append(pot.cut_w[k])
+        km.append(m)
+        kr.append(pot.cut_robot[k][reg])
+        kidx.extend(np.nonzero(split[reg])[0].tolist())
+        kptr.append(len(kidx))
+    return (pv, pt, pr, np.asarray(kw, dtype=np.float64),
+            np.asarray(km, dtype=np.int64),
+            np.asarray(kr, dtype=np.bool_).reshape(len(kw), ncell),
+            np.asarray(kptr, dtype=np.int64),
+            np.asarray(kidx, dtype=np.int64))
+
+
 def region_cells(instance: Instance, cost: CostModel, slack: float,
                  ub: float, max_cells: int, deadline: float | None = None,
                  clock: Any = None
@@ -795,6 +867,7 @@ class CoreSearch:
         self.inc_sched: Schedule | None = None
         self.inc_key: int | None = None
         self.extra_root = 0.0
+        self.potential = None   # a lower_bounds.flow_lp.FlowPotential
         self.region_slack = math.inf
         self.expanded = self.generated = self.reopened = 0
         self.dominated = 0
@@ -864,6 +937,7 @@ class CoreSearch:
                             int(c.move_loaded < c.move_empty), GRID_MAX,
                             self.max_states], dtype=np.int64)
         self.fs = np.array([self.UB, slack, self.w, ms], dtype=np.float64)
+        self.pot = _pot_tables(self.potential, cells, index, self.inT)
         self.ist = np.zeros(11, dtype=np.int64)
         self.ist[_INC] = -1
         self.ist[_HAS] = int(self.UB_has_sched)
@@ -972,7 +1046,7 @@ class CoreSearch:
         srow = np.asarray(sorted(self.index[x] for x in self.inst.start),
                           dtype=np.int32)
         _m, h0 = _root(self.xy, self.inT, self.tcells, self.zob, self.fp,
-                       self.ip, self.fs, self.ist, srow, r0,
+                       self.ip, self.fs, self.ist, srow, r0, self.pot,
                        *self._tables())
         self._sync()
         self.root_bound = max(float(h0), self.extra_root)
@@ -986,7 +1060,8 @@ class CoreSearch:
                 break
             code = _run_chunk(self.xy, self.nb, self.exc, self.inT,
                               self.tcells, self.zob, self.fp, self.ip,
-                              self.fs, self.ist, CHUNK, *self._tables())
+                              self.fs, self.ist, CHUNK, self.pot,
+                              *self._tables())
             if code == 3:
                 self._grow()
                 continue

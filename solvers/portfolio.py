@@ -37,6 +37,7 @@ from instances.result import Result, Status
 from instances.schedule import Schedule
 from instances.verify import verify
 from solvers import neighbourhoods as nb
+from solvers.lns import improve
 
 _EPS = 1e-9
 NEIGHBOURHOODS = ("compact", "relay", "reassign", "resequence", "repair",
@@ -118,7 +119,6 @@ def _repair_planners() -> dict[str, Callable[..., Result]]:
 def _windows(ts: nb.TripSchedule, rng: random.Random, deadline: float,
              now: Callable[[], float], slice_s: float) -> bool:
     """Exact-A* windows of :func:`solvers.lns.improve` for a time slice."""
-    from solvers.lns import improve
 
     st = ts.stats.setdefault("windows", [0, 0])
     st[0] += 1

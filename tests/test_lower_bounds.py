@@ -571,6 +571,48 @@ def test_flow_lp_strictly_stronger_somewhere_and_declines_large():
     assert flow_lp_bound(caterpillar(), time_limit=0.0) is None
 
 
+def test_flow_lp_potential_below_cost_to_go_everywhere():
+    """The root LP's duals as a linear bound on every state: ≤ the brute
+    cost-to-go at the start, along optimal paths, along random walks
+    (carrying states included) and at random table states, for unit and
+    weighted costs; equal to the LP at the state it was solved for; a
+    potential solved at a mid-path state is valid everywhere too."""
+    from lower_bounds.flow_lp import flow_lp_bound, flow_lp_potential
+
+    rng = random.Random(41)
+    checks = above_moment = 0
+    costs = [None, *WEIGHTED.values()]
+    for k, inst in enumerate(sample(40, 41, 3, 5)):
+        cost = costs[k % len(costs)] if k % 2 else None
+        table = brute.CostToGo(inst, cost=cost, extra=2)
+        path = table.path()
+        pots = [flow_lp_potential(inst, cost=cost)]
+        if len(path) > 4:
+            pots.append(flow_lp_potential(inst, path[len(path) // 2], cost))
+        states = [path[0], *path[1:-1]]
+        states += [t for _, _, t in random_walk(inst, 12, rng, cost)]
+        states += [st for st, _ in table.sample(rng, 12)]
+        for pot in pots:
+            if pot is None:
+                continue
+            for st in states:
+                ctg = table.get(st)
+                if ctg is None:
+                    continue
+                v = pot.value(st.tiles, st.robot, st.carrying)
+                assert v <= ctg + EPS, (v, ctg, inst.to_dict(), st)
+                checks += 1
+        root = pots[0]
+        assert root is not None
+        v0 = root.value(inst.start, inst.robot)
+        assert v0 == pytest.approx(root.root, abs=1e-3)
+        b = flow_lp_bound(inst, cost=cost)   # the same LP, maybe rounded up
+        assert root.root - 1e-5 <= b <= np.ceil(root.root) + EPS
+        above_moment += v0 > BOUNDS["moment"](inst, None, cost) + 0.5
+    assert checks > 1500
+    assert above_moment >= 5
+
+
 def test_time_limit_skips_only_the_expensive_bounds():
     """all_bounds(time_limit=0) leaves out flow_lp and marginal and keeps
     every other bound at its value."""
