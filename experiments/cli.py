@@ -99,6 +99,15 @@ def _tsp_seconds(text: str) -> float:
     return 1e9 if v is None else v
 
 
+def _positive_seconds(text: str) -> float:
+    """A finite time limit > 0 (seconds)."""
+    v = _seconds(text)
+    if v is None or v <= 0:
+        raise argparse.ArgumentTypeError(
+            f"expected finite seconds > 0, got {text!r}")
+    return v
+
+
 def _check_output(path: str | None) -> None:
     """Fail early (before any solving) on an output path that cannot be
     written; missing parent directories are created."""
@@ -500,7 +509,8 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
 
     out = reproduce(a.output, quick=a.quick, workers=a.workers,
                     scheduler=a.scheduler, progress=not a.no_progress,
-                    limit=a.limit, tsp_time_limit=a.tsp_time_limit)
+                    limit=a.limit, tsp_time_limit=a.tsp_time_limit,
+                    portfolio_time=a.portfolio_time)
     print(f"figures and summary.md written to {out}", file=sys.stderr)
     return EXIT_OK
 
@@ -671,6 +681,11 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--tsp-time-limit", type=_tsp_seconds, default=None,
                     help="seconds per TSP baseline (default: scaled with "
                          "n, n²/400 in [2, 60]; status and gap recorded)")
+    rp.add_argument("--portfolio-time", type=_positive_seconds,
+                    default=None,
+                    help="seconds per portfolio run on the first 100 "
+                         "instances per set and the small ones (default "
+                         "10, quick 1)")
     add_parallel(rp)
     rp.add_argument("-o", "--output", required=True, help="directory")
     rp.set_defaults(func=cmd_reproduce)

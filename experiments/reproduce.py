@@ -15,7 +15,10 @@ Figures (PNG) written to the output directory:
   the two-bisector set (Fig. bisectorTest);
 - ``ratios.png`` — cost ÷ best proven lower bound per algorithm and set,
   and cost ÷ exact optimum on small instances;
-- ``cost_models.png`` — mean cost as pickups get expensive.
+- ``cost_models.png`` — mean cost as pickups get expensive;
+- ``portfolio.png`` — ``portfolio`` (beyond the paper: the paper's
+  algorithms' best schedule improved for a fixed time) ÷ the cheapest
+  paper algorithm per instance against n.
 
 ``summary.md`` holds the tables and the fitted slopes.
 """
@@ -32,9 +35,14 @@ from instances.instance import Instance
 
 PAPER_ALGORITHMS = ("ch2c", "glc", "mwpm")
 COLORS = {"ch2c": "#2e86de", "glc": "#e67e22", "mwpm": "#27ae60",
-          "astar": "#8e44ad", "rrt": "#7f8c8d"}
+          "astar": "#8e44ad", "rrt": "#7f8c8d", "portfolio": "#c0392b"}
 LABELS = {"ch2c": "CH2C", "glc": "GLC", "mwpm": "MWPMexpand",
-          "astar": "A* (optimal)", "rrt": "RRT*"}
+          "astar": "A* (optimal)", "rrt": "RRT*",
+          "portfolio": "portfolio"}
+#: Seconds per ``portfolio`` run in the reproduction (``--quick``: 1 s).
+PORTFOLIO_TIME = 10.0
+#: ``portfolio`` runs on the first this many instances of each main set.
+PORTFOLIO_PER_SET = 100
 
 
 def _load_sets(names: Sequence[str], limit: int | None
@@ -318,12 +326,13 @@ def cost_model_study(rows: list[dict], path: Path,
 # ------------------------------------------------------------ driver
 def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
               scheduler: str | None = None, progress: bool = True,
-              limit: int | None = None, tsp_time_limit: float | None = None
-              ) -> Path:
+              limit: int | None = None, tsp_time_limit: float | None = None,
+              portfolio_time: float | None = None) -> Path:
     """Run the study and write figures and ``summary.md`` to ``out_dir``.
 
     Results go to ``out_dir/results.jsonl`` (resumable: rerunning skips
-    rows already there)."""
+    rows already there); ``portfolio`` rows (``portfolio_time`` s each,
+    default :data:`PORTFOLIO_TIME`, 1 s quick) to ``portfolio.jsonl``."""
     from experiments.runner import make_jobs, read_rows, run
 
     out = Path(out_dir)
@@ -344,8 +353,20 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
                            ("astar", *PAPER_ALGORITHMS), time_limit=60.0)
     run(small_jobs, out / "small.jsonl", workers=workers,
         scheduler=scheduler, progress=progress)
+    if portfolio_time is None:
+        portfolio_time = 1.0 if quick else PORTFOLIO_TIME
+    head = {k: v[:PORTFOLIO_PER_SET] for k, v in main_sets.items()}
+    port_jobs = (make_jobs(head, ("portfolio",), time_limit=portfolio_time)
+                 + make_jobs({"small": small}, ("portfolio",),
+                             time_limit=portfolio_time))
+    run(port_jobs, out / "portfolio.jsonl", workers=workers,
+        scheduler=scheduler, progress=progress)
+    port_rows = read_rows(out / "portfolio.jsonl")
     rows = read_rows(results)
     small_rows = read_rows(out / "small.jsonl")
+    port = portfolio_study(rows, port_rows, out / "portfolio.png")
+    rows = rows + [r for r in port_rows if r["set"] != "small"]
+    small_rows = small_rows + [r for r in port_rows if r["set"] == "small"]
     fits = {s: fig_cost_vs_tsp(rows, s, out / f"cost_vs_tsp_{s}.png")
             for s in main_sets}
     pair_fits = fig_pairs_vs_tsp(rows, ("boxy", "snakey"),
@@ -360,7 +381,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
     obst = run_study(out, quick=quick, workers=workers, scheduler=scheduler,
                      progress=progress)
     text = _summary(rows, fits, pair_fits, strat, bis, ratios, cm, quick)
-    text += "\n".join(_tsp_lines(rows) + summary_lines(obst)) + "\n"
+    text += "\n".join(_tsp_lines(rows) + _portfolio_lines(port)
+                      + summary_lines(obst)) + "\n"
     from experiments.study_bille import reproduce_bille
 
     text += reproduce_bille(sets, out, per_set=3 if quick
@@ -369,6 +391,66 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
                             progress=progress)
     (out / "summary.md").write_text(text, encoding="utf-8")
     return out
+
+
+def portfolio_study(rows: list[dict], port_rows: list[dict], path: Path
+                    ) -> dict[str, Any]:
+    """``portfolio`` against the cheapest of the paper's algorithms on the
+    same instance, and against the best proven bound; one figure."""
+    plt = _plt()
+    paper: dict[tuple, float] = {}
+    for r in rows:
+        if r["algorithm"] in PAPER_ALGORITHMS and r["cost"] is not None:
+            k = (r["set"], r["index"])
+            paper[k] = min(paper.get(k, float("inf")), r["cost"])
+    per: dict[str, dict[str, list]] = defaultdict(
+        lambda: {"n": [], "vs_paper": [], "vs_bound": [], "secs": []})
+    for r in port_rows:
+        if r["set"] == "small" or r["cost"] is None:
+            continue
+        d = per[r["set"]]
+        k = (r["set"], r["index"])
+        if k in paper:
+            d["n"].append(r["n"])
+            d["vs_paper"].append(r["cost"] / paper[k])
+        if r.get("best_lower_bound"):
+            d["vs_bound"].append(r["cost"] / r["best_lower_bound"])
+        if r.get("runtime_s") is not None:
+            d["secs"].append(r["runtime_s"])
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for s, d in sorted(per.items()):
+        ax.scatter(d["n"], d["vs_paper"], s=8, alpha=0.6, label=s)
+    ax.axhline(1.0, color="grey", lw=0.5)
+    ax.set_xlabel("n (tiles)")
+    ax.set_ylabel("portfolio cost ÷ cheapest paper algorithm")
+    ax.set_title("portfolio against CH2C, GLC and MWPMexpand")
+    if per:
+        ax.legend()
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    tl = {r.get("time_limit") for r in port_rows}
+    return {"per_set": dict(per), "time_limit": sorted(
+        t for t in tl if t is not None)}
+
+
+def _portfolio_lines(port: dict[str, Any]) -> list[str]:
+    tl = ", ".join(f"{t:g}" for t in port["time_limit"]) or "–"
+    lines = ["", "## portfolio (beyond the paper)", "",
+             f"`portfolio` at {tl} s per instance on the first "
+             f"{PORTFOLIO_PER_SET} instances of each set; cost ÷ the "
+             "cheapest of CH2C, GLC and MWPMexpand on the same instance, "
+             "and cost ÷ best proven lower bound (mean | median | max):",
+             "", "| set | runs | ÷ paper mean | median | max | "
+             "÷ bound mean | median | max | never costlier | mean s |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for s, d in sorted(port["per_set"].items()):
+        worse = sum(v > 1 + 1e-9 for v in d["vs_paper"])
+        lines.append(
+            f"| {s} | {len(d['vs_paper'])} | {_stats(d['vs_paper'])} | "
+            f"{_stats(d['vs_bound'])} | "
+            f"{len(d['vs_paper']) - worse}/{len(d['vs_paper'])} | "
+            f"{_mean(d['secs'])} |")
+    return lines
 
 
 def _tsp_lines(rows: list[dict]) -> list[str]:
