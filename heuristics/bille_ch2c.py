@@ -42,13 +42,12 @@ from instances.bille import (
     Pose,
     convert,
     convert_trips,
-    default_pose,
     locomote,
     prim_name,
     verify_gait,
 )
 from instances.cost import CostModel
-from instances.instance import Instance, InstanceError
+from instances.instance import Instance
 from instances.result import Status
 from lower_bounds.gait import gait_lower_bound
 
@@ -118,12 +117,9 @@ def bille_ch2c(instance: Instance, *, rules: BilleRules | None = None,
     deadline = t0 + budget
     res = BilleSolveResult("bille_ch2c", instance.name, Status.FAILED,
                            meta={"rules": rules.to_dict(), "tried": {}})
-    try:
-        pose0 = default_pose(instance)
-    except InstanceError as e:
-        res.meta["reason"] = f"no_pose: {e}"
+    if res.refuse(instance, rules, certificate=False):
         return _done(res, t0)
-    res.start = pose0
+    pose0 = res.start
     tried = res.meta["tried"]
     best: tuple[float, list, list, dict, int | None] | None = None
     first_fail: tuple[int, list] | None = None  # (trip, trips) no-assist

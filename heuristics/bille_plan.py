@@ -76,15 +76,13 @@ from instances.bille import (
     BilleSolveResult,
     Pose,
     convert_trips,
-    default_pose,
     handling_check,
     handling_options,
-    infeasibility_certificate,
     zero_counters,
 )
 from instances.config import components, removable_tiles
 from instances.geometry import Cell, bounding_box, manhattan, neighbours
-from instances.instance import Instance, InstanceError
+from instances.instance import Instance
 from instances.result import Status
 from lower_bounds.gait import gait_lower_bound
 
@@ -209,17 +207,9 @@ def bille_plan(instance: Instance, *, cost=None,
         res.status, res.primitives, res.cost = Status.FEASIBLE, [], 0.0
         res.counters = zero_counters()
         return _done(res, t0)
-    try:
-        pose0 = default_pose(instance)
-    except InstanceError as e:
-        res.meta["reason"] = f"no_pose: {e}"
+    if res.refuse(instance, rules):
         return _done(res, t0)
-    res.start = pose0
-    cert = infeasibility_certificate(instance, rules)
-    if cert is not None:
-        res.status = Status.INFEASIBLE
-        res.meta["reason"] = f"gait_infeasible: {cert}"
-        return _done(res, t0)
+    pose0 = res.start
     # keep back time for the final exact conversion (≈ 8 ms per tile)
     search_limit = (None if time_limit is None else
                     time_limit - min(0.3 * time_limit, 0.008 * instance.n

@@ -1045,6 +1045,28 @@ class BilleSolveResult:
     def has_schedule(self) -> bool:
         return self.primitives is not None
 
+    def refuse(self, instance: Instance, rules: BilleRules | None, *,
+               no_pose: Status = Status.FAILED, prefix: str = "no_pose: ",
+               certificate: bool = True) -> bool:
+        """Set :attr:`start` to the default pose; ``True`` (with
+        ``status`` and ``meta["reason"]`` set) when there is none
+        (``no_pose``, reason ``prefix`` + why) or, with ``certificate``,
+        when :func:`infeasibility_certificate` proves the instance
+        unsolvable (``infeasible``, reason ``gait_infeasible: …``)."""
+        try:
+            self.start = default_pose(instance)
+        except InstanceError as e:
+            self.status = no_pose
+            self.meta["reason"] = f"{prefix}{e}"
+            return True
+        cert = (infeasibility_certificate(instance, rules)
+                if certificate else None)
+        if cert is not None:
+            self.status = Status.INFEASIBLE
+            self.meta["reason"] = f"gait_infeasible: {cert}"
+            return True
+        return False
+
 
 def trips_of(pose: Pose, primitives: Iterable[Prim]
              ) -> list[tuple[Cell, Cell]]:

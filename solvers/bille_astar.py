@@ -39,17 +39,15 @@ from instances.bille import (
     BilleRules,
     BilleSolveResult,
     Pose,
-    default_pose,
     handling_check,
     handling_token,
-    infeasibility_certificate,
     locomote,
     trips_of,
     verify_gait,
     zero_counters,
 )
 from instances.geometry import Cell, bounding_box
-from instances.instance import Instance, InstanceError
+from instances.instance import Instance
 from instances.result import Status
 from lower_bounds.gait import GaitBound
 
@@ -97,19 +95,11 @@ def bille_astar(instance: Instance, *, cost: Any = None,
         res.lower_bound = 0.0
         res.counters = zero_counters()
         return _done(res, t0)
-    try:
-        pose0 = default_pose(instance)
-    except InstanceError as e:
-        res.status = Status.INFEASIBLE
-        res.meta["reason"] = str(e)
+    if res.refuse(instance, rules, no_pose=Status.INFEASIBLE, prefix=""):
+        if res.meta["reason"].startswith("gait_infeasible"):
+            res.meta["expanded"] = 0
         return _done(res, t0)
-    res.start = pose0
-    cert = infeasibility_certificate(instance, rules)
-    if cert is not None:
-        res.status = Status.INFEASIBLE
-        res.meta["reason"] = f"gait_infeasible: {cert}"
-        res.meta["expanded"] = 0
-        return _done(res, t0)
+    pose0 = res.start
     target = frozenset(instance.target)
     obstacles = frozenset(instance.obstacles)
     if margin is not None:
