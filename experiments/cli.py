@@ -505,6 +505,54 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_best_known(a: argparse.Namespace) -> int:
+    from experiments import best_known as bk
+    from solvers.registry import ALGORITHMS
+
+    sets = a.sets or ([a.set] if getattr(a, "set", None) else
+                      list(bk.SETS))
+    for s in sets:
+        if s not in bk.SETS:
+            raise CLIError(f"unknown bundled set {s!r}; choose from "
+                           f"{', '.join(bk.SETS)}")
+    if a.action == "extract":
+        if a.index is None or not a.output or len(sets) != 1:
+            raise CLIError("best-known extract needs --set, --index and "
+                           "-o DIR")
+        ip, sp = bk.extract(sets[0], a.index, a.output, directory=a.dir)
+        print(f"{ip}\n{sp}")
+        print(f"check with: tilemover verify {ip} {sp}", file=sys.stderr)
+        return EXIT_OK
+    if a.action == "table":
+        text = bk.table_markdown(a.dir, sets)
+        if a.output:
+            _check_output(a.output)
+            from instances.io import write_atomic
+
+            write_atomic(a.output, text)
+        else:
+            sys.stdout.write(text)
+        return EXIT_OK
+    # run
+    if a.algorithm not in ALGORITHMS:
+        raise CLIError(f"unknown algorithm {a.algorithm!r}")
+    if a.first < 0:
+        raise CLIError("--first must be >= 0")
+    stop_at = None
+    if a.stop_after is not None:
+        stop_at = time.time() + a.stop_after
+    n = bk.update(sets, first=a.first,
+                  indices=(None if a.index is None else [a.index]),
+                  directory=a.dir, algorithm=a.algorithm,
+                  time_limit=10.0 if a.time_limit is None else a.time_limit,
+                  seed=a.seed, bound_time=a.bound_time,
+                  params=_params(a.param), paper_rows=a.paper_rows,
+                  force=a.force, stop_at=stop_at,
+                  progress=not a.no_progress)
+    print(f"{n} runs; files in {a.dir}", file=sys.stderr)
+    return EXIT_OK
+
+
 def cmd_demo(a: argparse.Namespace) -> int:
     from experiments.demo import run_demo
 
@@ -674,6 +722,42 @@ def build_parser() -> argparse.ArgumentParser:
     add_parallel(rp)
     rp.add_argument("-o", "--output", required=True, help="directory")
     rp.set_defaults(func=cmd_reproduce)
+
+    bkp = sub.add_parser(
+        "best-known", help="best-known schedules of the bundled sets: "
+                           "extract, table, run (resumable)",
+        description="Best-known schedules (docs/best_known/<set>.jsonl.gz)."
+                    " extract: write an instance and its schedule file for "
+                    "'tilemover verify'; table: the markdown table; run: "
+                    "run an algorithm and keep the cheaper verified "
+                    "schedule (resumable, never replaces a cheaper one).")
+    bkp.add_argument("action", choices=["extract", "table", "run"])
+    bkp.add_argument("--set", help="one bundled set")
+    bkp.add_argument("--sets", nargs="+", help="bundled sets (default all)")
+    bkp.add_argument("--index", type=int,
+                     help="instance index (extract; run: only this one)")
+    bkp.add_argument("--dir", default="docs/best_known",
+                     help="directory of the <set>.jsonl.gz files")
+    bkp.add_argument("-o", "--output",
+                     help="extract: directory; table: markdown file")
+    bkp.add_argument("--first", type=int, default=100,
+                     help="run: the first N instances per set")
+    bkp.add_argument("--algorithm", default="portfolio")
+    bkp.add_argument("--time-limit", type=_seconds, default=10.0)
+    bkp.add_argument("--seed", type=int, default=0)
+    bkp.add_argument("--param", action="append", metavar="KEY=VALUE")
+    bkp.add_argument("--bound-time", type=_tsp_seconds, default=3.0,
+                     help="seconds for the expensive lower bounds")
+    bkp.add_argument("--paper-rows",
+                     help="results .jsonl[.gz] with ch2c/glc/mwpm rows "
+                          "(cheapest paper cost per instance)")
+    bkp.add_argument("--stop-after", type=_seconds,
+                     help="start no new instance after this many seconds")
+    bkp.add_argument("--force", action="store_true",
+                     help="rerun instances that have a run with these "
+                          "settings")
+    bkp.add_argument("--no-progress", action="store_true")
+    bkp.set_defaults(func=cmd_best_known)
 
     d = sub.add_parser("demo", help="run the algorithms on a bundled "
                                     "instance and compare them")
