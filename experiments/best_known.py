@@ -427,6 +427,9 @@ def summary(directory: str | os.PathLike = DEFAULT_DIR,
             "set": s, "count": len(es),
             "vs_paper": _mean([b["vs_paper_best"] for b in bk
                                if b["vs_paper_best"] is not None]),
+            "vs_paper_max": max((b["vs_paper_best"] for b in bk
+                                 if b["vs_paper_best"] is not None),
+                                default=None),
             "ratio": _mean([b["ratio"] for b in bk
                             if b["ratio"] is not None]),
             "optimal": sum(e["status"] == "optimal" for e in es),
@@ -447,12 +450,13 @@ def table_markdown(directory: str | os.PathLike = DEFAULT_DIR,
              "*ratio* = best cost ÷ best proven lower bound (certified); "
              "*limit* = the time limit (s) of the run that found the "
              "stored schedule.", "",
-             "| set | instances | mean vs paper | mean ratio | "
-             "optimal | limits (s) | mean s/run |",
-             "|---|---:|---:|---:|---:|---|---:|"]
+             "| set | instances | mean vs paper | max vs paper | "
+             "mean ratio | optimal | limits (s) | mean s/run |",
+             "|---|---:|---:|---:|---:|---:|---|---:|"]
     for r in summary(directory, sets):
         lines.append(
             f"| {r['set']} | {r['count']} | {_fmt(r['vs_paper'])} | "
+            f"{_fmt(r['vs_paper_max'])} | "
             f"{_fmt(r['ratio'])} | {r['optimal']} | "
             f"{', '.join(f'{t:g}' for t in r['runs_time_limits'])} | "
             f"{_fmt(r['wall_s'], 1)} |")

@@ -538,13 +538,15 @@ def cmd_best_known(a: argparse.Namespace) -> int:
         raise CLIError(f"unknown algorithm {a.algorithm!r}")
     if a.first < 0:
         raise CLIError("--first must be >= 0")
+    if a.time_limit is None:
+        raise CLIError("best-known run needs a finite --time-limit")
     stop_at = None
     if a.stop_after is not None:
         stop_at = time.time() + a.stop_after
     n = bk.update(sets, first=a.first,
                   indices=(None if a.index is None else [a.index]),
                   directory=a.dir, algorithm=a.algorithm,
-                  time_limit=10.0 if a.time_limit is None else a.time_limit,
+                  time_limit=a.time_limit,
                   seed=a.seed, bound_time=a.bound_time,
                   params=_params(a.param), paper_rows=a.paper_rows,
                   force=a.force, stop_at=stop_at,
