@@ -414,8 +414,9 @@ def _num(x: float | None) -> str:
 
 def summary(directory: str | os.PathLike = DEFAULT_DIR,
             sets: Sequence[str] = SETS) -> list[dict[str, Any]]:
-    """Per set: count, mean cost ÷ cheapest paper algorithm, mean cost ÷
-    bound, time limits used, mean wall seconds of the stored runs."""
+    """Per set: count, mean and worst cost ÷ cheapest paper algorithm,
+    mean and worst cost ÷ bound, time limits used, mean wall seconds of
+    the stored runs."""
     out = []
     for s in sets:
         es = list(read_entries(set_path(directory, s)).values())
@@ -432,6 +433,8 @@ def summary(directory: str | os.PathLike = DEFAULT_DIR,
                                 default=None),
             "ratio": _mean([b["ratio"] for b in bk
                             if b["ratio"] is not None]),
+            "ratio_max": max((b["ratio"] for b in bk
+                              if b["ratio"] is not None), default=None),
             "optimal": sum(e["status"] == "optimal" for e in es),
             "time_limits": sorted({b["found_by"]["time_limit"] for b in bk}),
             "runs_time_limits": sorted({r["time_limit"] for r in runs}),
@@ -451,13 +454,14 @@ def table_markdown(directory: str | os.PathLike = DEFAULT_DIR,
              "*limit* = the time limit (s) of the run that found the "
              "stored schedule.", "",
              "| set | instances | mean vs paper | max vs paper | "
-             "mean ratio | optimal | limits (s) | mean s/run |",
-             "|---|---:|---:|---:|---:|---:|---|---:|"]
+             "mean ratio | max ratio | optimal | limits (s) | mean s/run |",
+             "|---|---:|---:|---:|---:|---:|---:|---|---:|"]
     for r in summary(directory, sets):
         lines.append(
             f"| {r['set']} | {r['count']} | {_fmt(r['vs_paper'])} | "
             f"{_fmt(r['vs_paper_max'])} | "
-            f"{_fmt(r['ratio'])} | {r['optimal']} | "
+            f"{_fmt(r['ratio'])} | {_fmt(r['ratio_max'])} | "
+            f"{r['optimal']} | "
             f"{', '.join(f'{t:g}' for t in r['runs_time_limits'])} | "
             f"{_fmt(r['wall_s'], 1)} |")
     lines += ["", "| set | index | instance | n | best cost | best bound | "

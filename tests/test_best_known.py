@@ -71,6 +71,15 @@ def test_update_keeps_the_cheaper_schedule(tmp_path):
     assert b["paper"]["glc"] == costs["glc"]
     v = verify(inst, bk.entry_schedule(e))
     assert v.ok and v.cost == b["cost"]
+    # the summary and the table read the same entry
+    (row,) = bk.summary(tmp_path, ["snakey"])
+    assert row["count"] == 1
+    assert row["ratio"] == row["ratio_max"] == pytest.approx(
+        b["cost"] / b["bound"])
+    assert row["vs_paper"] == pytest.approx(b["cost"] / b["paper_best"])
+    text = bk.table_markdown(tmp_path, ["snakey"])
+    assert f"| snakey | 5 | {e['instance']} | {e['n']} | {b['cost']:g} |" \
+        in text
 
 
 def test_extract_unknown_entry_is_a_one_line_error(tmp_path, capsys):
