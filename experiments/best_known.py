@@ -313,6 +313,16 @@ def _done(entry: dict[str, Any] | None, algorithm: str, time_limit: float,
 
 
 # ------------------------------------------------------------ many
+def _warm_up(algorithm: str, seed: int, params: dict[str, Any]) -> None:
+    """One short untimed run on a small bundled instance: the compiled
+    kernels (numba, a few seconds on a fresh machine) are built before the
+    first timed run, so a cold start does not eat its time limit."""
+    from solvers.registry import solve
+
+    inst = min(_bundled("bisector")[:10], key=lambda x: x.n)
+    solve(inst, algorithm, time_limit=2.0, seed=seed, **params)
+
+
 def update(sets: Sequence[str] = SETS, *, first: int = 100,
            indices: Iterable[int] | None = None,
            directory: str | os.PathLike = DEFAULT_DIR,
@@ -334,6 +344,7 @@ def update(sets: Sequence[str] = SETS, *, first: int = 100,
             for s in sets}
     idx = list(indices) if indices is not None else list(range(first))
     count = 0
+    warm = False
     for i in idx:
         for s in sets:
             if not 0 <= i < len(insts[s]):
@@ -345,6 +356,9 @@ def update(sets: Sequence[str] = SETS, *, first: int = 100,
                 if progress:
                     print("best-known: stop time reached", file=sys.stderr)
                 return count
+            if not warm:  # compile the kernels outside the first timed run
+                _warm_up(algorithm, seed, params)
+                warm = True
             t = time.perf_counter()
             try:
                 e = improve_entry(insts[s][i], s, i, old,
