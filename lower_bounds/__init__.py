@@ -17,7 +17,7 @@ optimum (the caterpillar example).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 
 from instances.cost import CostModel
 from instances.instance import Instance
@@ -65,8 +65,10 @@ EXPENSIVE = ("flow_lp", "marginal")
 
 def all_bounds(instance: Instance, state: State | None = None,
                cost: CostModel | None = None,
-               time_limit: float | None = None) -> dict[str, float]:
-    """Every bound of :data:`BOUNDS` that accepts ``cost`` (None skipped).
+               time_limit: float | None = None,
+               skip: Collection[str] = ()) -> dict[str, float]:
+    """Every bound of :data:`BOUNDS` that accepts ``cost`` (None skipped)
+    and is not named in ``skip`` (e.g. one the caller already holds).
 
     With ``time_limit`` the :data:`EXPENSIVE` bounds are skipped once the
     time is used up and the :data:`TIMED` ones get what is left (a
@@ -75,6 +77,8 @@ def all_bounds(instance: Instance, state: State | None = None,
         time_limit
     out: dict[str, float] = {}
     for name, f in BOUNDS.items():
+        if name in skip:
+            continue
         if deadline is not None and name in EXPENSIVE:
             left = deadline - time.perf_counter()
             if left <= 0:

@@ -163,10 +163,17 @@ def flow_lp_bound(instance: Instance, state: State | None = None,
                  max_rounds, standing)
     if sol is None:
         return None
-    val = sol.value - 1e-6   # solver tolerance
+    return lp_value_bound(sol.value, cost)
+
+
+def lp_value_bound(value: float, cost: CostModel) -> float:
+    """The bound an LP optimum ``value`` gives: less the solver tolerance,
+    rounded up when every weight is an integer (every schedule then costs
+    an integer)."""
+    val = value - 1e-6   # solver tolerance
     weights = (cost.move_empty, cost.move_loaded, cost.pickup, cost.dropoff)
     if all(float(q).is_integer() for q in weights):
-        val = float(np.ceil(val))  # every schedule costs an integer
+        val = float(np.ceil(val))
     return max(val, 0.0)
 
 

@@ -804,21 +804,25 @@ def _safe_run(s: _Search) -> tuple[bool, float]:
 
 
 def _library_bound(instance: Instance, cost: CostModel,
-                   time_limit: float | None = None
+                   time_limit: float | None = None,
+                   held: dict[str, float] | None = None
                    ) -> tuple[float, str | None]:
     """``lower_bounds.best_lower_bound`` at the start and the name of the
-    bound that gave it (``(0, None)`` if missing).
+    bound that gave it (``(0, None)`` if missing); the bounds in ``held``
+    (already computed) are taken as they are.
 
     Only the reported bound and the root test use it; the search keeps its
     own consistent heuristic."""
+    held = held or {}
     try:
         from lower_bounds import all_bounds
     except ImportError:
         return 0.0, None
     try:
-        vals = all_bounds(instance, None, cost, time_limit)
+        vals = all_bounds(instance, None, cost, time_limit, skip=held)
     except Exception:  # a broken bound must not stop A*
-        return 0.0, None
+        vals = {}
+    vals.update(held)
     if not vals:
         return 0.0, None
     name = max(vals, key=lambda k: vals[k])
@@ -858,6 +862,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
           decay: float = 0.5, use_glc: bool = True, region: bool = True,
           clock: str = "wall", root_bounds: bool = True,
           known_bound: float | None = None,
+          root_share: float = 0.2,
           warm: float = 0.1, warm_weight: float = 2.0,
           warm_lns: float = 0.5,
           moment: bool = True, engine: str = "auto",
@@ -915,6 +920,9 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         same ``best_lower_bound``): taken at the root instead of
         computing the library's bounds again (``root_bounds`` is then
         ignored).
+    root_share : float
+        Share of ``time_limit`` the library's expensive root bounds
+        (``flow_lp``, ``marginal``) may take (default a fifth).
     moment : bool
         Also use :func:`lower_bounds.moment.moment_bound` in the heuristic
         (admissible; the search re-opens states, so optimality holds).
@@ -964,18 +972,38 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     now = time.process_time if clock == "process" else time.perf_counter
     deadline = None if time_limit is None else (
         (t0 if clock == "wall" else p0) + time_limit)
+    want_potential = lp_potential or (lp_potential is None and root_bounds)
+    potential = None
     if known_bound is not None:
         extra, extra_src = float(known_bound), "caller"
+        if want_potential:
+            potential = _root_potential(
+                instance, cost,
+                None if time_limit is None else 0.1 * time_limit)
     elif root_bounds:
-        # the expensive bounds (LPs) may take a fifth of the time
+        # the expensive bounds (LPs) may take root_share of the time; the
+        # potential's LP is the flow_lp bound's, solved once for both
+        b_end = (None if time_limit is None
+                 else time.perf_counter() + root_share * time_limit)
+        held = {}
+        if want_potential:
+            potential = _root_potential(
+                instance, cost,
+                None if b_end is None else b_end - time.perf_counter())
+            if potential is not None:
+                from lower_bounds.flow_lp import lp_value_bound
+
+                held["flow_lp"] = lp_value_bound(potential.root, cost)
         extra, extra_src = _library_bound(
-            instance, cost, None if time_limit is None else 0.2 * time_limit)
+            instance, cost,
+            None if b_end is None else max(0.0, b_end - time.perf_counter()),
+            held)
     else:
         extra, extra_src = 0.0, None
-    potential = None
-    if lp_potential or (lp_potential is None and root_bounds):
-        potential = _root_potential(
-            instance, cost, None if time_limit is None else 0.1 * time_limit)
+        if want_potential:
+            potential = _root_potential(
+                instance, cost,
+                None if time_limit is None else 0.1 * time_limit)
     seed_cost = math.inf
     if seed_sched is not None:
         seed_cost = verify(instance, seed_sched, cost).cost

@@ -42,13 +42,14 @@ def improve(instance: Instance, schedule: Schedule, cost: CostModel,
 def lns(instance: Instance, *, cost: CostModel | None = None,
         time_limit: float | None = 60.0, seed: int = 0,
         astar_share: float = 0.3, weight: float = 2.0,
-        bound_share: float = 0.15,
+        bound_share: float = 0.15, root_share: float = 0.2,
         window_time: float = 1.5, clock: str = "wall",
         **params: Any) -> Result:
-    """Weighted A* for ``astar_share`` of the time limit (default 60 s),
-    exact A* from its schedule for ``bound_share`` (its open list raises
-    the proven bound: on an n = 20 overlap instance 44 → 49 in 15 s), then
-    LNS with exact A* windows (module docstring).
+    """The library's root bounds for ``root_share`` of the time limit
+    (default 60 s; the flow LP needs seconds at n = 20–30), weighted A*
+    for ``astar_share``, exact A* from its schedule for ``bound_share``
+    (its open list raises the proven bound: on an n = 20 overlap instance
+    44 → 49 in 15 s), then LNS with exact A* windows (module docstring).
 
     Returns ``optimal`` only when the final cost equals the proven lower
     bound; otherwise ``timeout`` with the best verified schedule.
@@ -57,10 +58,12 @@ def lns(instance: Instance, *, cost: CostModel | None = None,
     limit = 60.0 if time_limit is None else float(time_limit)
     now = time.process_time if clock == "process" else time.perf_counter
     t0 = now()
-    first = astar(instance, cost=cost, time_limit=astar_share * limit,
-                  weight=weight, clock=clock, seed=seed)
+    share = astar_share + root_share
+    first = astar(instance, cost=cost, time_limit=share * limit,
+                  weight=weight, clock=clock, seed=seed,
+                  root_share=root_share / share if share > 0 else 0.0)
     prm = dict(params, astar_share=astar_share, weight=weight,
-               bound_share=bound_share,
+               bound_share=bound_share, root_share=root_share,
                window_time=window_time, clock=clock, time_limit=limit)
     # A*'s bound already includes lower_bounds.best_lower_bound at the
     # root (root_bounds=True); computing it again here cost seconds past
