@@ -1085,6 +1085,11 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     meta["reason"] = s.stop_reason
     meta["bound_source"] = ("search" if lb > getattr(s, "root_bound", 0.0)
                             + _EPS else meta["root_bound_source"])
+    if all(float(q).is_integer() for q in (
+            cost.move_empty, cost.move_loaded, cost.pickup, cost.dropoff)):
+        # every schedule costs an integer (the potential's f-values are
+        # not integers)
+        lb = float(math.ceil(lb - 1e-6))
     if (sched is not None and warm > 0 and warm_lns > 0
             and weight == 1 and deadline is not None
             and deadline - now() > 1.0):
