@@ -42,11 +42,12 @@ def improve(instance: Instance, schedule: Schedule, cost: CostModel,
 def lns(instance: Instance, *, cost: CostModel | None = None,
         time_limit: float | None = 60.0, seed: int = 0,
         astar_share: float = 0.3, weight: float = 2.0,
-        bound_share: float = 0.15, root_share: float = 0.2,
+        bound_share: float = 0.15, root_share: float = 0.06,
         window_time: float = 1.5, clock: str = "wall",
         **params: Any) -> Result:
     """The library's root bounds for ``root_share`` of the time limit
-    (default 60 s; the flow LP needs seconds at n = 20–30), weighted A*
+    (default 60 s; measured at n = 20, 60 s: a share of 0.2 instead of
+    0.06 raised the bound by 0–3 but cost the windows more), weighted A*
     for ``astar_share``, exact A* from its schedule for ``bound_share``
     (its open list raises the proven bound: on an n = 20 overlap instance
     44 → 49 in 15 s), then LNS with exact A* windows (module docstring).
