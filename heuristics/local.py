@@ -215,9 +215,13 @@ class IncrementalAssignment:
     def weight(self, i: int) -> float:
         return float(self.c[i, self.col4row[i]])
 
+    def weights(self, rows: np.ndarray) -> np.ndarray:
+        """Matched costs of ``rows``."""
+        return self.c[rows, self.col4row[rows]]
+
     def total(self) -> float:
         rows = np.nonzero(self.row_alive)[0]
-        return float(self.c[rows, self.col4row[rows]].sum())
+        return float(self.weights(rows).sum())
 
     # ------------------------------------------------------------ updates
     def replace_row(self, i: int, row: np.ndarray) -> None:

@@ -52,6 +52,7 @@ import numpy as np
 from heuristics.builder import Builder, PlanError
 from heuristics.glc import GLCPlanner, Stuck, TimeUp, removable
 from heuristics.grid_kernels import Occupancy
+from heuristics.l1match import L1Assignment
 from heuristics.local import (
     CellArray,
     IncrementalAssignment,
@@ -143,7 +144,7 @@ def mwpm(instance: Instance, *, cost: CostModel,
          mode: str = "literal", fallback: str | None = None,
          max_transfers: int | None = None,
          carry_candidates: int = 10, removal: str = "oracle",
-         max_matching: int = 12_000) -> Result:
+         max_matching: int = 12_000, sparse_above: int = 5000) -> Result:
     """MWPMexpand (deterministic; ``seed`` is unused).
 
     Parameters
@@ -165,10 +166,21 @@ def mwpm(instance: Instance, *, cost: CostModel,
     removal : {"oracle", "tarjan"}
         Removability test (identical schedules; the oracle is faster).
     max_matching : int
-        Largest ``|C∖T|`` matched: the matching is a dense k×k matrix
-        (about 6·k²·8 bytes at its peak while the duals are set up, 4.8 GB
-        at k = 10,000), so larger inputs fail at once with reason
-        ``matching_too_large`` instead of exhausting memory.
+        Largest ``|C∖T|`` matched by the dense k×k matrix (about 6·k²·8
+        bytes at its peak while the duals are set up, 4.8 GB at
+        k = 10,000): larger inputs that need it (with obstacles) fail at
+        once with reason ``matching_too_large`` instead of exhausting
+        memory.
+    sparse_above : int
+        Without obstacles and with more than this many tiles to match,
+        the matching is :class:`heuristics.l1match.L1Assignment` (an
+        exact min-cost flow on the grid for the initial matching, its
+        optimality certified by duals, then the same augmenting paths
+        with costs computed from coordinates: O(k) memory). Its matching
+        costs are those of the dense path; where several minimum
+        matchings exist it may choose another one, so schedules above the
+        threshold can differ from the dense path's. ``meta["matching"]``
+        says which was used.
 
     Returns
     -------
@@ -186,7 +198,7 @@ def mwpm(instance: Instance, *, cost: CostModel,
     params = {"mode": mode, "fallback": fallback,
               "max_transfers": max_transfers,
               "carry_candidates": carry_candidates, "removal": removal,
-              "max_matching": max_matching}
+              "max_matching": max_matching, "sparse_above": sparse_above}
     name = instance.name
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
@@ -196,19 +208,26 @@ def mwpm(instance: Instance, *, cost: CostModel,
 
     out_cells = sorted(b.tiles - target, key=yx)
     in_cells = sorted(target - b.tiles, key=yx)
-    if len(out_cells) > max_matching:
+    use_l1 = not obstacles and len(out_cells) > sparse_above
+    if not use_l1 and len(out_cells) > max_matching:
         return Result("mwpm", name, Status.FAILED, None, params=params,
                       meta={"reason": "matching_too_large",
                             "detail": f"{len(out_cells)} tiles to match > "
                                       f"max_matching = {max_matching}"})
     box = field_box(instance.start, target, obstacles)
     metric = _Metric(in_cells, obstacles, box)
-    cmat = (np.array([metric.row(c) for c in out_cells])
-            if out_cells else np.zeros((0, 0)))
-    if obstacles and cmat.size and not np.isfinite(cmat).all():
-        return Result("mwpm", name, Status.INFEASIBLE, None, params=params,
-                      meta={"reason": "target_unreachable"})
-    match = IncrementalAssignment(cmat)
+    match: IncrementalAssignment | L1Assignment
+    if use_l1:
+        match = L1Assignment(np.asarray(out_cells, dtype=np.int64),
+                             np.asarray(in_cells, dtype=np.int64))
+    else:
+        cmat = (np.array([metric.row(c) for c in out_cells])
+                if out_cells else np.zeros((0, 0)))
+        if obstacles and cmat.size and not np.isfinite(cmat).all():
+            return Result("mwpm", name, Status.INFEASIBLE, None,
+                          params=params,
+                          meta={"reason": "target_unreachable"})
+        match = IncrementalAssignment(cmat)
     m0 = match.total()
     limit = int(m0) if max_transfers is None else max_transfers
     row_of: dict[Cell, int] = {c: i for i, c in enumerate(out_cells)}
@@ -271,10 +290,26 @@ def mwpm(instance: Instance, *, cost: CostModel,
                 reason = "iteration_limit"
                 break
             rows = np.nonzero(match.row_alive)[0]
-            w = match.c[rows, match.col4row[rows]]
+            w = match.weights(rows)
             rc = row_cell[rows]
-            order = np.lexsort((rc[:, 0], rc[:, 1], -w))
-            if oracle is not None:
+            if oracle is not None and mode == "literal":
+                # only the first removable row of the (−w, y, x) order
+                oracle.new_step()
+                oracle.stats["tarjan"] += 1
+                cut = occ.cut_mask()
+                ok = np.nonzero(cut[rc[:, 0] - occ.x0,
+                                    rc[:, 1] - occ.y0] == 0)[0]
+                if ok.size:
+                    wk = w[ok]
+                    top = ok[wk == wk.max()]
+                    order = top[np.lexsort((rc[top, 0], rc[top, 1]))[:1]]
+                else:
+                    order = ok
+
+                def is_rem(_c: Cell) -> bool:
+                    return True
+            elif oracle is not None:
+                order = np.lexsort((rc[:, 0], rc[:, 1], -w))
                 # one compiled articulation pass, every row at once
                 oracle.new_step()
                 oracle.stats["tarjan"] += 1
@@ -285,6 +320,7 @@ def mwpm(instance: Instance, *, cost: CostModel,
                 def is_rem(_c: Cell) -> bool:
                     return True
             else:
+                order = np.lexsort((rc[:, 0], rc[:, 1], -w))
                 is_rem = removable(b.tiles).__contains__
             any_removable = False
             chosen = None
@@ -333,7 +369,10 @@ def mwpm(instance: Instance, *, cost: CostModel,
             else:
                 row_of[q] = i
                 row_cell[i] = q
-                match.replace_row(i, metric.row(q))
+                if use_l1:
+                    match.replace_row(i, q)
+                else:
+                    match.replace_row(i, metric.row(q))
     except TimeUp:
         return Result("mwpm", name, Status.TIMEOUT, None, params=params,
                       meta={"reason": "time_limit",
@@ -343,7 +382,8 @@ def mwpm(instance: Instance, *, cost: CostModel,
                       meta={"reason": "plan_error", "detail": str(e)})
 
     meta: dict = {"initial_matching": m0, "transfers": transfers,
-                  "augmentations": match.augmentations}
+                  "augmentations": match.augmentations,
+                  "matching": "l1_flow" if use_l1 else "dense"}
     if reason is not None:
         placed = len(b.tiles & target)
         meta.update({"reason": reason, "transfers_before_failure": transfers,

@@ -1,0 +1,590 @@
+"""A minimum-weight perfect matching under the L1 distance for thousands
+of cells, without a k×k cost matrix: MWPMexpand's matching on large
+obstacle-free inputs (``heuristics.mwpm``, ``sparse_above``).
+
+:class:`L1Assignment` has the interface of
+:class:`heuristics.local.IncrementalAssignment` (the same updates, the
+same duals ``u, v`` with ``c[i,j] ≥ u[i] + v[j]``, tight on matched
+pairs) for the cost ``c[i,j] = |x_i − x'_j| + |y_i − y'_j|`` between row
+cells and column cells, computed from the coordinates wherever it is
+needed, so memory is O(k).
+
+Initial matching (exact, certified): without obstacles the L1 distance
+is the shortest-path distance of the grid graph on the cells' bounding
+box, so a minimum-weight perfect matching is a min-cost flow on that grid
+(every row cell supplies one unit, every column cell demands one, every
+grid arc costs 1 and is uncapacitated) — O(box) nodes and arcs instead
+of k² pairs, solved by a compiled primal–dual method
+(:func:`_grid_flow`; OR-Tools' cost-scaling ``SimpleMinCostFlow`` took
+20 s / 62 s on the n = 10⁴ Boxy / Snakey grids, this 3 s / 17 s). The
+flow is split into one path per row (its partner: where the path ends).
+The flow's node potentials ``φ`` give duals ``u_i = −φ(s_i)``,
+``v_j = φ(t_j)``. They are checked, not trusted: ``φ`` is 1-Lipschitz on
+the grid, so ``u_i + v_j ≤ c[i,j]`` for all k² pairs, and every matched
+pair is tight — LP duality then certifies that the matching is optimal
+for the full cost matrix (a failed check raises). The duals kept are then
+those the dense class would compute for the same matching (shortest
+distances over columns, :func:`_column_duals`), so that where the two
+classes hold the same matching they hold the same duals.
+
+Updates (:meth:`replace_row`, :meth:`delete`) re-optimise by one shortest
+augmenting path over all live columns, as the dense class does (same
+arithmetic and tie rule), with the costs computed on the fly. The result
+is a minimum-weight perfect matching of the same costs as the dense
+class; where several exist the two may pick different ones (ties), so
+MWPMexpand's schedules can differ from the dense path's, never its
+matching costs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from instances.jit import njit
+
+INF = np.inf
+
+
+@njit(cache=True)
+def _decompose(Hp: int, flow: np.ndarray, row_node: np.ndarray,
+               col_sorted: np.ndarray, col_start: np.ndarray,
+               col4row: np.ndarray) -> bool:
+    """Split a grid flow into one path per row (rows in index order):
+    follow arcs with flow left until a node with an unused column
+    (``col_sorted[col_start[a]:col_start[a + 1]]``, used in order) is
+    reached; that column is the row's partner. ``flow`` (one row per
+    node of the padded grid of :func:`_grid_flow`, directions +x, +y,
+    −x, −y) is consumed. False if a path gets stuck (not a feasible
+    flow)."""
+    off = np.array([Hp, 1, -Hp, -1], dtype=np.int64)
+    nxt = col_start[:-1].copy()
+    for i in range(row_node.shape[0]):
+        a = row_node[i]
+        while True:
+            if nxt[a] < col_start[a + 1]:
+                col4row[i] = col_sorted[nxt[a]]
+                nxt[a] += 1
+                break
+            d = 0
+            while d < 4 and flow[a, d] <= 0:
+                d += 1
+            if d == 4:
+                return False
+            flow[a, d] -= 1
+            a += off[d]
+    return True
+
+
+@njit(cache=True)
+def _grid_flow(W: int, H: int, excess: np.ndarray, flow: np.ndarray,
+               pi: np.ndarray, stats: np.ndarray) -> int:
+    """Min-cost flow on the W×H grid (every arc costs 1, uncapacitated)
+    from the nodes of positive ``excess`` to those of negative excess,
+    by the primal–dual method: blocking flows (Dinic: BFS levels,
+    current-arc DFS) on the arcs of reduced cost 0 while they reach a
+    sink; else a Dijkstra (bucket queue: reduced costs are 0, 1 or 2)
+    from all sources raises the potentials ``pi`` so that the nearest
+    sink is reached by arcs of reduced cost 0.
+
+    Nodes are those of the grid padded by one blocked cell on each side,
+    ``a = (x + 1)·(H + 2) + y + 1``, so that a neighbour is ``a`` plus an
+    offset. Reduced cost of the residual arc ``a → b``: 0 if ``b → a``
+    carries flow (cancelling it), else ``1 + pi[a] − pi[b]``; every
+    residual arc keeps a reduced cost ≥ 0. ``flow`` (``((W+2)·(H+2),
+    4)``), ``pi`` and ``excess`` are updated in place; ``stats`` counts
+    the Dijkstra runs (``[0]``), the blocking flows (``[1]``) and the
+    nodes their searches visit (``[3]``, ``[2]``). Returns the number of
+    phases, −1 if some sink is unreachable."""
+    Hp = H + 2
+    A = (W + 2) * Hp
+    off = np.array([Hp, 1, -Hp, -1], dtype=np.int64)
+    inside = np.zeros(A, dtype=np.bool_)
+    for x in range(W):
+        for y in range(H):
+            inside[(x + 1) * Hp + y + 1] = True
+    BIG = 1 << 60
+    dist = np.full(A, BIG, dtype=np.int64)
+    done = np.zeros(A, dtype=np.bool_)
+    R = 5 * A + 8
+    q = np.empty((3, R), dtype=np.int64)
+    qh = np.zeros(3, dtype=np.int64)
+    qn = np.zeros(3, dtype=np.int64)
+    level = np.full(A, -1, dtype=np.int64)
+    ptr = np.zeros(A, dtype=np.int64)
+    bfs = np.empty(A, dtype=np.int64)
+    stack = np.empty(A + 1, dtype=np.int64)
+    sdir = np.empty(A + 1, dtype=np.int64)
+    srcs = np.empty(A, dtype=np.int64)
+    ns = 0
+    left = 0
+    for a in range(A):
+        if excess[a] > 0:
+            left += excess[a]
+            srcs[ns] = a
+            ns += 1
+    phases = 0
+    fresh = False  # potentials just updated
+    while left > 0:
+        phases += 1
+        m = 0
+        for s in range(ns):  # the sources with excess left
+            if excess[srcs[s]] > 0:
+                srcs[m] = srcs[s]
+                m += 1
+        ns = m
+        # 1. BFS levels over the arcs of reduced cost 0
+        nb_ = 0
+        for s in range(ns):
+            a = srcs[s]
+            level[a] = 0
+            bfs[nb_] = a
+            nb_ += 1
+        sink_level = BIG
+        h = 0
+        while h < nb_:
+            a = bfs[h]
+            h += 1
+            if level[a] >= sink_level:
+                continue
+            if excess[a] < 0:
+                sink_level = level[a]
+                continue
+            for d in range(4):
+                b = a + off[d]
+                if not inside[b] or level[b] >= 0:
+                    continue
+                if flow[b, (d + 2) % 4] > 0 or 1 + pi[a] - pi[b] == 0:
+                    level[b] = level[a] + 1
+                    bfs[nb_] = b
+                    nb_ += 1
+        stats[2] += nb_
+        if sink_level < BIG:
+            fresh = False
+            stats[1] += 1
+            # 2. blocking flow: unit paths along increasing levels
+            for s in range(ns):
+                a0 = srcs[s]
+                while excess[a0] > 0 and level[a0] == 0:
+                    top = 0
+                    stack[0] = a0
+                    found = False
+                    while top >= 0:
+                        v = stack[top]
+                        if top > 0 and excess[v] < 0:
+                            found = True
+                            break
+                        moved = False
+                        while ptr[v] < 4:
+                            d = ptr[v]
+                            b = v + off[d]
+                            if (inside[b] and level[b] == level[v] + 1
+                                    and level[b] <= sink_level
+                                    and (flow[b, (d + 2) % 4] > 0
+                                         or 1 + pi[v] - pi[b] == 0)):
+                                sdir[top] = d
+                                top += 1
+                                stack[top] = b
+                                moved = True
+                                break
+                            ptr[v] += 1
+                        if not moved:
+                            level[v] = -1  # dead end
+                            top -= 1
+                            if top >= 0:
+                                ptr[stack[top]] += 1
+                    if not found:
+                        break
+                    for s2 in range(top):
+                        a = stack[s2]
+                        d = sdir[s2]
+                        b = stack[s2 + 1]
+                        if flow[b, (d + 2) % 4] > 0:
+                            flow[b, (d + 2) % 4] -= 1
+                        else:
+                            flow[a, d] += 1
+                    excess[a0] -= 1
+                    excess[stack[top]] += 1
+                    left -= 1
+        for t in range(nb_):  # every node given a level is in bfs
+            level[bfs[t]] = -1
+            ptr[bfs[t]] = 0
+        if sink_level < BIG:
+            continue
+        if fresh:
+            return -2  # cannot happen: a shortest path has reduced cost 0
+        # 3. no sink by reduced cost 0: Dijkstra from all sources up to
+        # the nearest sink (distance δ), potentials raised by min(d, δ)
+        stats[0] += 1
+        fresh = True
+        for t in range(3):
+            qh[t] = 0
+            qn[t] = 0
+        for s in range(ns):
+            q[0, s] = srcs[s]
+            dist[srcs[s]] = 0
+        qn[0] = ns
+        cur = 0
+        delta = -1
+        while True:
+            t = cur % 3
+            if qn[t] == 0:
+                if qn[0] + qn[1] + qn[2] == 0:
+                    break
+                cur += 1
+                continue
+            a = q[t, qh[t]]
+            qh[t] = (qh[t] + 1) % R
+            qn[t] -= 1
+            if done[a] or dist[a] != cur:
+                continue
+            done[a] = True
+            stats[3] += 1
+            if excess[a] < 0:
+                delta = cur
+                break
+            for d in range(4):
+                b = a + off[d]
+                if not inside[b] or done[b]:
+                    continue
+                rc = 0 if flow[b, (d + 2) % 4] > 0 else 1 + pi[a] - pi[b]
+                nd = cur + rc
+                if nd < dist[b]:
+                    dist[b] = nd
+                    t2 = nd % 3
+                    q[t2, (qh[t2] + qn[t2]) % R] = b
+                    qn[t2] += 1
+        if delta < 0:
+            return -1
+        for a in range(A):
+            if inside[a]:
+                pi[a] += dist[a] if dist[a] < delta else delta
+            dist[a] = BIG
+            done[a] = False
+    return phases
+
+
+@njit(cache=True)
+def _column_duals(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
+                  cy: np.ndarray, col4row: np.ndarray,
+                  row4col: np.ndarray) -> np.ndarray:
+    """The dense class's duals for a given optimal matching: ``v`` the
+    shortest distances from a virtual source (0 to every column) in the
+    residual graph over columns, an arc ``j' → j`` costing ``c[row(j'),
+    j] − c[row(j'), j']``, for the full k×k cost (queue-based
+    Bellman–Ford, each pop scanning all columns). Raises on a negative
+    cycle (the matching would not be optimal)."""
+    m = row4col.shape[0]
+    dist = np.zeros(m)
+    inq = np.ones(m, dtype=np.bool_)
+    queue = np.empty(m + 1, dtype=np.int64)
+    for j in range(m):
+        queue[j] = j
+    head = 0
+    size = m
+    pops = np.zeros(m, dtype=np.int64)
+    while size > 0:
+        jp = queue[head]
+        head = (head + 1) % (m + 1)
+        size -= 1
+        inq[jp] = False
+        pops[jp] += 1
+        if pops[jp] > m + 1:
+            raise ValueError("negative cycle: matching not optimal")
+        i = row4col[jp]
+        xi = rx[i]
+        yi = ry[i]
+        base = dist[jp] - (abs(xi - cx[jp]) + abs(yi - cy[jp]))
+        for j in range(m):
+            nd = base + abs(xi - cx[j]) + abs(yi - cy[j])
+            if nd < dist[j]:
+                dist[j] = nd
+                if not inq[j]:
+                    inq[j] = True
+                    queue[(head + size) % (m + 1)] = j
+                    size += 1
+    return dist
+
+
+@njit(cache=True)
+def _lipschitz(W: int, H: int, phi: np.ndarray) -> bool:
+    """``|φ(a) − φ(b)| ≤ 1`` for all neighbours ``a, b`` of the W×H grid
+    (nodes numbered as in :func:`_grid_flow`)."""
+    Hp = H + 2
+    for x in range(W):
+        for y in range(H):
+            a = (x + 1) * Hp + y + 1
+            if x + 1 < W and abs(phi[a + Hp] - phi[a]) > 1.0:
+                return False
+            if y + 1 < H and abs(phi[a + 1] - phi[a]) > 1.0:
+                return False
+    return True
+
+
+@njit(cache=True)
+def _row_min(xi: float, yi: float, cx: np.ndarray, cy: np.ndarray,
+             v: np.ndarray, live: np.ndarray) -> float:
+    """``min_j c[i,j] − v[j]`` over the live columns ``live``."""
+    best = np.inf
+    for t in range(live.shape[0]):
+        j = live[t]
+        r = abs(xi - cx[j]) + abs(yi - cy[j]) - v[j]
+        if r < best:
+            best = r
+    return best
+
+
+@njit(cache=True)
+def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
+                cy: np.ndarray, u: np.ndarray, v: np.ndarray,
+                col4row: np.ndarray, row4col: np.ndarray,
+                live: np.ndarray, cur: int, spc: np.ndarray,
+                path: np.ndarray) -> int:
+    """:func:`heuristics.local._augment_kernel` with L1 costs from the
+    coordinates, over the live columns ``live`` (ascending): the same
+    shortest augmenting path from row ``cur`` (the first minimal column,
+    a free column preferred among ties) and the same dual update. The
+    live columns' data are gathered into contiguous arrays first and a
+    scanned column is retired in place (``tv = −∞``, ``tspc = +∞``: never
+    relaxed, never minimal), so each row's pass is flat loops. ``spc``,
+    ``path`` (length m) receive the scanned columns' values. Returns the
+    number of rows scanned, 0 when no column is reachable."""
+    nl = live.shape[0]
+    tx = cx[live]
+    ty = cy[live]
+    tv = v[live]
+    tfree = row4col[live] < 0
+    tspc = np.full(nl, np.inf)
+    tpath = np.full(nl, -1, dtype=np.int64)
+    sr = np.empty(nl + 1, dtype=np.int64)
+    sc = np.empty(nl, dtype=np.int64)
+    nsr = 0
+    nsc = 0
+    min_val = 0.0
+    i = cur
+    sink = -1
+    while sink < 0:
+        sr[nsr] = i
+        nsr += 1
+        base = min_val - u[i]
+        xi = rx[i]
+        yi = ry[i]
+        for t in range(nl):
+            r = base + (abs(xi - tx[t]) + abs(yi - ty[t])) - tv[t]
+            if r < tspc[t]:
+                tspc[t] = r
+                tpath[t] = i
+        best = np.inf
+        for t in range(nl):
+            if tspc[t] < best:
+                best = tspc[t]
+        if best == np.inf:
+            return 0
+        p = -1
+        for t in range(nl):
+            if tspc[t] == best:
+                if tfree[t]:
+                    p = t
+                    break
+                if p < 0:
+                    p = t
+        min_val = best
+        j = live[p]
+        spc[j] = best
+        path[j] = tpath[p]
+        sc[nsc] = j
+        nsc += 1
+        tspc[p] = np.inf  # retired
+        tv[p] = -np.inf
+        if row4col[j] < 0:
+            sink = j
+        else:
+            i = row4col[j]
+    u[cur] += min_val
+    for q in range(1, nsr):
+        i = sr[q]
+        u[i] += min_val - spc[col4row[i]]
+    for q in range(nsc):
+        j = sc[q]
+        v[j] -= min_val - spc[j]
+    j = sink
+    while True:
+        i = path[j]
+        row4col[j] = i
+        nj = col4row[i]
+        col4row[i] = j
+        j = nj
+        if i == cur:
+            break
+    return nsr
+
+
+class L1Assignment:
+    """Min-weight perfect matching of row cells to column cells under the
+    L1 distance, kept optimal under updates; see the module docstring.
+
+    Parameters
+    ----------
+    rows, cols : array of shape (k, 2)
+        Integer cell coordinates.
+    column_duals : bool
+        Replace the flow's certified duals by the dense class's duals of
+        the same matching (default; the flow's duals otherwise).
+
+    Attributes as in :class:`heuristics.local.IncrementalAssignment`
+    (``row_alive``, ``col_alive``, ``col4row``, ``row4col``, ``u``,
+    ``v``, ``augmentations``) plus ``flow_cost`` (the initial optimum),
+    ``grid_cells`` (nodes of the flow), ``phases`` and ``flow_stats``
+    (:func:`_grid_flow`'s counters) and ``rows_scanned`` (by all
+    augmenting paths).
+    """
+
+    def __init__(self, rows: np.ndarray, cols: np.ndarray,
+                 column_duals: bool = True):
+        self.column_duals = column_duals
+        rows = np.asarray(rows, dtype=np.float64).reshape(-1, 2)
+        cols = np.asarray(cols, dtype=np.float64).reshape(-1, 2)
+        k = rows.shape[0]
+        if cols.shape[0] != k:
+            raise ValueError("as many rows as columns needed")
+        self.k = k
+        self.rx = rows[:, 0].copy()
+        self.ry = rows[:, 1].copy()
+        self.cx = cols[:, 0].copy()
+        self.cy = cols[:, 1].copy()
+        self.row_alive = np.ones(k, dtype=bool)
+        self.col_alive = np.ones(k, dtype=bool)
+        self.col4row = np.full(k, -1, dtype=np.int64)
+        self.row4col = np.full(k, -1, dtype=np.int64)
+        self.u = np.zeros(k)
+        self.v = np.zeros(k)
+        self.augmentations = 0
+        self.flow_cost = 0
+        self.grid_cells = 0
+        self._spc = np.empty(k)
+        self._path = np.empty(k, dtype=np.int64)
+        self._live = np.arange(k, dtype=np.int64)  # the live columns
+        self.rows_scanned = 0
+        if k:
+            self._solve()
+
+    # ------------------------------------------------------------ initial
+    def _solve(self) -> None:
+        """Exact initial matching and duals from a min-cost flow on the
+        grid of the cells' bounding box (module docstring)."""
+        k = self.k
+        rx = self.rx.astype(np.int64)
+        ry = self.ry.astype(np.int64)
+        cx = self.cx.astype(np.int64)
+        cy = self.cy.astype(np.int64)
+        x0 = min(rx.min(), cx.min())
+        y0 = min(ry.min(), cy.min())
+        W = int(max(rx.max(), cx.max()) - x0 + 1)
+        H = int(max(ry.max(), cy.max()) - y0 + 1)
+        self.grid_cells = W * H
+        Hp = H + 2  # the padded grid of _grid_flow
+        A = (W + 2) * Hp
+        rn = (rx - x0 + 1) * Hp + (ry - y0 + 1)
+        cn = (cx - x0 + 1) * Hp + (cy - y0 + 1)
+        supply = (np.bincount(rn, minlength=A)
+                  - np.bincount(cn, minlength=A)).astype(np.int64)
+        flow = np.zeros((A, 4), dtype=np.int64)
+        phi = np.zeros(A, dtype=np.int64)
+        self.flow_stats = np.zeros(4, dtype=np.int64)
+        self.phases = _grid_flow(W, H, supply.copy(), flow, phi,
+                                 self.flow_stats)
+        if self.phases < 0:
+            raise RuntimeError("grid flow: a column cell is unreachable")
+        self.flow_cost = int(flow.sum())
+        phi = phi.astype(np.float64)
+        order = np.argsort(cn, kind="stable")
+        start = np.searchsorted(cn[order], np.arange(A + 1))
+        if not _decompose(Hp, flow, rn, order.astype(np.int64),
+                          start.astype(np.int64), self.col4row):
+            raise RuntimeError("grid flow decomposition failed")
+        self.row4col[self.col4row] = np.arange(k)
+        # certificate: φ is 1-Lipschitz on the grid, so
+        # u_i + v_j = φ(t_j) − φ(s_i) ≤ |s_i − t_j|₁ for every pair, and
+        # every matched pair is tight, i.e. the matching is optimal
+        self.u = -phi[rn]
+        self.v = phi[cn]
+        w = self.weights(np.arange(k))
+        if (not _lipschitz(W, H, phi)
+                or not np.array_equal(self.u + self.v[self.col4row], w)
+                or w.sum() != self.flow_cost):
+            raise RuntimeError("grid flow: optimality certificate failed")
+        if self.column_duals:
+            self.v = _column_duals(self.rx, self.ry, self.cx, self.cy,
+                                   self.col4row, self.row4col)
+            self.u = w - self.v[self.col4row]
+
+    # ------------------------------------------------------------ queries
+    def _cost(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        return (np.abs(self.rx[i] - self.cx[j])
+                + np.abs(self.ry[i] - self.cy[j]))
+
+    def partner(self, i: int) -> int:
+        return int(self.col4row[i])
+
+    def weight(self, i: int) -> float:
+        j = self.col4row[i]
+        return float(abs(self.rx[i] - self.cx[j])
+                     + abs(self.ry[i] - self.cy[j]))
+
+    def weights(self, rows: np.ndarray) -> np.ndarray:
+        """Matched costs of ``rows``."""
+        return self._cost(rows, self.col4row[rows])
+
+    def total(self) -> float:
+        rows = np.nonzero(self.row_alive)[0]
+        return float(self.weights(rows).sum())
+
+    def reduced_min(self) -> float:
+        """``min c[i,j] − u[i] − v[j]`` over live rows and columns (≥ 0
+        certifies optimality; O(k²))."""
+        rows = np.nonzero(self.row_alive)[0]
+        if not rows.size:
+            return 0.0
+        a = self.col_alive
+        cx, cy, v = (self.cx[a], self.cy[a],
+                     self.v[a])
+        best = INF
+        for i in rows.tolist():
+            r = (np.abs(self.rx[i] - cx) + np.abs(self.ry[i] - cy)
+                 - v).min() - self.u[i]
+            best = min(best, float(r))
+        return best
+
+    # ------------------------------------------------------------ updates
+    def replace_row(self, i: int, cell: tuple[int, int]) -> None:
+        """Move row ``i`` to ``cell`` and re-optimise."""
+        j = self.col4row[i]
+        self.row4col[j] = -1
+        self.col4row[i] = -1
+        self.rx[i], self.ry[i] = float(cell[0]), float(cell[1])
+        self.u[i] = _row_min(self.rx[i], self.ry[i], self.cx, self.cy,
+                             self.v, self._live)
+        self._augment(i)
+
+    def delete(self, i: int, j: int) -> None:
+        """Delete row ``i`` and column ``j`` and re-optimise."""
+        ji = int(self.col4row[i])
+        ij = int(self.row4col[j])
+        self.row_alive[i] = False
+        self.col_alive[j] = False
+        self._live = np.nonzero(self.col_alive)[0]
+        self.col4row[i] = -1
+        self.row4col[j] = -1
+        if ji == j:
+            return
+        self.row4col[ji] = -1
+        self.col4row[ij] = -1
+        self._augment(ij)
+
+    def _augment(self, cur: int) -> None:
+        self.augmentations += 1
+        nsr = _augment_l1(self.rx, self.ry, self.cx, self.cy, self.u,
+                          self.v, self.col4row, self.row4col, self._live,
+                          cur, self._spc, self._path)
+        self.rows_scanned += nsr
+        if not nsr:
+            raise ValueError("no perfect matching")

@@ -1,0 +1,117 @@
+"""heuristics.l1match.L1Assignment (MWPMexpand's matching above
+``sparse_above``): the grid min-cost flow's matching costs what SciPy's
+dense assignment costs, the updates stay optimal, and MWPMexpand run on
+it returns verified schedules."""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from shapes import random_instance
+
+from heuristics.l1match import L1Assignment
+from heuristics.local import IncrementalAssignment
+from instances.result import Status
+from solvers.registry import solve
+
+
+def random_cells(rng, k, extra=0):
+    """``2k + extra`` distinct cells of a random box, shifted anywhere."""
+    w = int(rng.integers(1, 12))
+    h = int(-(-(2 * k + extra) // w)) + int(rng.integers(0, 6))
+    idx = rng.choice(w * h, 2 * k + extra, replace=False)
+    cells = np.stack([idx // h, idx % h], axis=1)
+    return cells + rng.integers(-20, 20, 2)
+
+
+def l1(a, b):
+    return np.abs(a[:, None, :] - b[None, :, :]).sum(axis=2).astype(float)
+
+
+def optimum(rows, cols):
+    c = l1(rows, cols)
+    return c[linear_sum_assignment(c)].sum() if len(rows) else 0.0
+
+
+def test_initial_matching_costs_the_dense_optimum():
+    rng = np.random.default_rng(0)
+    same = 0
+    for _ in range(150):
+        k = int(rng.integers(1, 40))
+        cells = random_cells(rng, k)
+        rows, cols = cells[:k], cells[k:]
+        a = L1Assignment(rows, cols)
+        assert a.total() == optimum(rows, cols)
+        assert a.flow_cost == a.total()
+        assert sorted(a.col4row.tolist()) == list(range(k))
+        assert a.reduced_min() >= 0  # duals feasible, tight on pairs
+        w = a.weights(np.arange(k))
+        assert np.array_equal(a.u + a.v[a.col4row], w)
+        # where the matching is SciPy's, the duals are the dense class's
+        d = IncrementalAssignment(l1(rows, cols))
+        if np.array_equal(d.col4row, a.col4row):
+            same += 1
+            assert np.array_equal(d.v, a.v) and np.array_equal(d.u, a.u)
+    assert same > 10
+
+
+def test_rows_on_column_cells():
+    """A row cell that is also a column cell (distance 0)."""
+    rows = np.array([(0, 0), (3, 1), (5, 5)])
+    cols = np.array([(3, 1), (0, 2), (9, 0)])
+    a = L1Assignment(rows, cols)
+    assert a.total() == optimum(rows, cols)
+    assert a.col4row[1] == 0
+
+
+def test_updates_stay_optimal():
+    """replace_row and delete keep a minimum matching (cost of a fresh
+    SciPy solve) and feasible, tight duals."""
+    rng = np.random.default_rng(1)
+    steps = 0
+    for _ in range(60):
+        k = int(rng.integers(2, 25))
+        cells = random_cells(rng, k, extra=k)
+        rows, cols, extra = cells[:k].copy(), cells[k:2 * k], cells[2 * k:]
+        a = L1Assignment(rows, cols)
+        for step in range(2 * k):
+            live_r = np.nonzero(a.row_alive)[0]
+            if not live_r.size:
+                break
+            i = int(rng.choice(live_r))
+            if rng.random() < 0.5:
+                cell = (int(extra[step % k, 0]), int(extra[step % k, 1]))
+                rows[i] = cell
+                a.replace_row(i, cell)
+            else:
+                a.delete(i, int(rng.choice(np.nonzero(a.col_alive)[0])))
+            live_r = np.nonzero(a.row_alive)[0]
+            live_c = np.nonzero(a.col_alive)[0]
+            assert a.total() == optimum(rows[live_r], cols[live_c])
+            assert sorted(a.col4row[live_r].tolist()) == live_c.tolist()
+            assert a.reduced_min() >= 0
+            steps += 1
+    assert steps > 300
+
+
+def test_mwpm_on_the_flow_matching_is_verified():
+    """sparse_above = 0: every obstacle-free run uses L1Assignment; its
+    schedules pass the verifier (solve replays them), its failures are
+    honest, and its initial matching cost is the dense run's."""
+    rng = random.Random("l1-mwpm")
+    feasible = 0
+    for _ in range(40):
+        inst = random_instance(rng.randint(2, 40), rng,
+                               rng.choice(("separated", "overlap")))
+        res = solve(inst, "mwpm", sparse_above=0, fallback="glc")
+        dense = solve(inst, "mwpm", fallback="glc")
+        if inst.start == inst.target:
+            continue
+        assert res.meta["matching"] == "l1_flow"
+        assert dense.meta["matching"] == "dense"
+        assert res.meta["initial_matching"] == dense.meta["initial_matching"]
+        assert res.status in (Status.FEASIBLE, Status.OPTIMAL), res.meta
+        feasible += res.meta.get("fallback") is None
+    assert feasible > 10
