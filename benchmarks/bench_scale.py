@@ -8,8 +8,10 @@ bundled sets) with ``tiles=n``, a horizontal bisector and the default gap
 range, seed ``--seed``. Each run is one ``solvers.solve`` call (planner,
 then the independent verifier's replay); the table gives the planner's
 time (``runtime_s``), the whole call's wall and CPU time, the status and
-the cost. The kernels are compiled (numba) on a small instance first, so
-compile time is not counted. A run over ``--time-cap`` seconds ends as
+the cost (and for MWPMexpand which matching ran: ``dense`` or, above
+``sparse_above`` obstacle-free tiles, ``l1_flow``). The kernels are
+compiled (numba) on a small instance first, so compile time is not
+counted. A run over ``--time-cap`` seconds ends as
 ``timeout``; larger sizes of that algorithm and shape are then skipped.
 
 Run (from the repository root): ``python -m benchmarks.bench_scale
@@ -48,6 +50,8 @@ def warm_up(algorithms: list[str]) -> None:
         inst = instance(shape, 60, 0)
         for a in algorithms:
             solve(inst, a)
+            if a == "mwpm":  # and the large inputs' L1 matching kernels
+                solve(inst, a, sparse_above=0)
 
 
 def run(algorithms: list[str], shapes: list[str], sizes: list[int],
@@ -67,10 +71,13 @@ def run(algorithms: list[str], shapes: list[str], sizes: list[int],
                 row = {"shape": shape, "n": n, "algorithm": a,
                        "status": str(res.status), "planner_s": res.runtime_s,
                        "wall_s": wall, "cpu_s": cpu, "cost": res.cost,
-                       "reason": res.meta.get("reason")}
+                       "reason": res.meta.get("reason"),
+                       "matching": res.meta.get("matching")}
                 rows.append(row)
                 cost = "-" if res.cost is None else f"{res.cost:.0f}"
                 extra = f"  ({row['reason']})" if row["reason"] else ""
+                if row["matching"]:  # MWPMexpand: dense or l1_flow
+                    extra += f"  [{row['matching']} matching]"
                 print(f"{shape:<7} {n:>6} {a:<6} {row['status']:<9} "
                       f"{res.runtime_s:>9.2f} {wall:>8.2f} {cpu:>8.2f} "
                       f"{cost:>11}{extra}", flush=True)

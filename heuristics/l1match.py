@@ -43,6 +43,7 @@ import numpy as np
 from instances.jit import njit
 
 INF = np.inf
+BLOCK = 8  # side of the column tiles of the augmenting paths' bounds
 
 
 @njit(cache=True)
@@ -322,14 +323,14 @@ def _lipschitz(W: int, H: int, phi: np.ndarray) -> bool:
 
 @njit(cache=True)
 def _row_min(xi: float, yi: float, cx: np.ndarray, cy: np.ndarray,
-             v: np.ndarray, live: np.ndarray) -> float:
-    """``min_j c[i,j] − v[j]`` over the live columns ``live``."""
+             v: np.ndarray, col_alive: np.ndarray) -> float:
+    """``min_j c[i,j] − v[j]`` over the live columns."""
     best = np.inf
-    for t in range(live.shape[0]):
-        j = live[t]
-        r = abs(xi - cx[j]) + abs(yi - cy[j]) - v[j]
-        if r < best:
-            best = r
+    for j in range(cx.shape[0]):
+        if col_alive[j]:
+            r = abs(xi - cx[j]) + abs(yi - cy[j]) - v[j]
+            if r < best:
+                best = r
     return best
 
 
@@ -337,64 +338,147 @@ def _row_min(xi: float, yi: float, cx: np.ndarray, cy: np.ndarray,
 def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
                 cy: np.ndarray, u: np.ndarray, v: np.ndarray,
                 col4row: np.ndarray, row4col: np.ndarray,
-                live: np.ndarray, cur: int, spc: np.ndarray,
-                path: np.ndarray) -> int:
+                col_alive: np.ndarray, bcols: np.ndarray,
+                bptr: np.ndarray, bbox: np.ndarray, cur: int,
+                spc: np.ndarray, path: np.ndarray) -> int:
     """:func:`heuristics.local._augment_kernel` with L1 costs from the
-    coordinates, over the live columns ``live`` (ascending): the same
-    shortest augmenting path from row ``cur`` (the first minimal column,
-    a free column preferred among ties) and the same dual update. The
-    live columns' data are gathered into contiguous arrays first and a
-    scanned column is retired in place (``tv = −∞``, ``tspc = +∞``: never
-    relaxed, never minimal), so each row's pass is flat loops. ``spc``,
-    ``path`` (length m) receive the scanned columns' values. Returns the
-    number of rows scanned, 0 when no column is reachable."""
-    nl = live.shape[0]
-    tx = cx[live]
-    ty = cy[live]
-    tv = v[live]
-    tfree = row4col[live] < 0
-    tspc = np.full(nl, np.inf)
-    tpath = np.full(nl, -1, dtype=np.int64)
-    sr = np.empty(nl + 1, dtype=np.int64)
-    sc = np.empty(nl, dtype=np.int64)
+    coordinates: the same shortest augmenting path from row ``cur`` (the
+    first minimal column in index order, the first free one preferred
+    among ties) and the same dual update, bit for bit, without scanning
+    every column for every row.
+
+    The columns are grouped in spatial blocks (``bcols[bptr[b]:bptr[b +
+    1]]``, ascending; ``bbox[b] = x0, x1, y0, y1``). A row's tentative
+    distances to a block's columns are at least ``base + d(row, box) −
+    max v``; a block is relaxed only if that bound is below ``UB``, the
+    free column's tentative distance (the path's final length is at most
+    ``UB``). Skipped values are ≥ the final length, so every column
+    nearer than the free one gets its exact distance and the columns are
+    chosen in the same order as by a full scan; the free column's own
+    value is exact (blocks holding a free column are always relaxed).
+    Each block keeps its minimum and first position at the minimum.
+    ``spc``, ``path`` (length m) receive the scanned columns' values.
+    Returns the number of rows scanned, 0 when no column is reachable."""
+    nb = bptr.shape[0] - 1
+    m = bcols.shape[0]
+    # gather the live columns, block by block
+    tid = np.empty(m, dtype=np.int64)
+    lp = np.empty(nb + 1, dtype=np.int64)
+    n = 0
+    for b in range(nb):
+        lp[b] = n
+        for t in range(bptr[b], bptr[b + 1]):
+            j = bcols[t]
+            if col_alive[j]:
+                tid[n] = j
+                n += 1
+    lp[nb] = n
+    tx = np.empty(n)
+    ty = np.empty(n)
+    tv = np.empty(n)
+    tspc = np.full(n, np.inf)
+    tpath = np.full(n, -1, dtype=np.int64)
+    vmax = np.full(nb, -np.inf)
+    bmin = np.full(nb, np.inf)
+    barg = np.full(nb, -1, dtype=np.int64)
+    nfree = 0
+    for t in range(n):
+        j = tid[t]
+        tx[t] = cx[j]
+        ty[t] = cy[j]
+        tv[t] = v[j]
+        if row4col[j] < 0:
+            nfree += 1
+    fpos = np.empty(nfree, dtype=np.int64)  # free columns, by index
+    nfree = 0
+    for t in range(n):
+        if row4col[tid[t]] < 0:
+            fpos[nfree] = t
+            nfree += 1
+    for a in range(nfree):  # sort by column index (insertion)
+        q = a
+        while q > 0 and tid[fpos[q - 1]] > tid[fpos[q]]:
+            fpos[q - 1], fpos[q] = fpos[q], fpos[q - 1]
+            q -= 1
+    tblk = np.empty(n, dtype=np.int64)
+    bleft = np.empty(nb, dtype=np.int64)  # live columns not scanned
+    keep = np.zeros(nb, dtype=np.bool_)  # blocks with a free column
+    for b in range(nb):
+        bleft[b] = lp[b + 1] - lp[b]
+        for t in range(lp[b], lp[b + 1]):
+            tblk[t] = b
+            if tv[t] > vmax[b]:
+                vmax[b] = tv[t]
+    for a in range(nfree):
+        keep[tblk[fpos[a]]] = True
+    sr = np.empty(n + 1, dtype=np.int64)
+    sc = np.empty(n, dtype=np.int64)
     nsr = 0
     nsc = 0
     min_val = 0.0
     i = cur
     sink = -1
+    ub = np.inf
     while sink < 0:
         sr[nsr] = i
         nsr += 1
         base = min_val - u[i]
         xi = rx[i]
         yi = ry[i]
-        for t in range(nl):
-            r = base + (abs(xi - tx[t]) + abs(yi - ty[t])) - tv[t]
-            if r < tspc[t]:
-                tspc[t] = r
-                tpath[t] = i
+        for b in range(nb):
+            if bleft[b] == 0:
+                continue
+            dx = bbox[b, 0] - xi
+            if xi - bbox[b, 1] > dx:
+                dx = xi - bbox[b, 1]
+            dy = bbox[b, 2] - yi
+            if yi - bbox[b, 3] > dy:
+                dy = yi - bbox[b, 3]
+            lb = base + (max(dx, 0.0) + max(dy, 0.0)) - vmax[b]
+            if not lb < ub and not keep[b]:
+                continue
+            for t in range(lp[b], lp[b + 1]):
+                r = base + (abs(xi - tx[t]) + abs(yi - ty[t])) - tv[t]
+                if r < tspc[t]:
+                    tspc[t] = r
+                    tpath[t] = i
+                    if r < bmin[b] or (r == bmin[b] and t < barg[b]):
+                        bmin[b] = r
+                        barg[b] = t
+        for a in range(nfree):
+            if tspc[fpos[a]] < ub:
+                ub = tspc[fpos[a]]
         best = np.inf
-        for t in range(nl):
-            if tspc[t] < best:
-                best = tspc[t]
+        for b in range(nb):
+            if bmin[b] < best:
+                best = bmin[b]
         if best == np.inf:
             return 0
         p = -1
-        for t in range(nl):
-            if tspc[t] == best:
-                if tfree[t]:
-                    p = t
-                    break
-                if p < 0:
-                    p = t
+        for a in range(nfree):
+            if tspc[fpos[a]] == best:
+                p = fpos[a]
+                break
+        if p < 0:
+            for b in range(nb):
+                if bmin[b] == best and (p < 0 or tid[barg[b]] < tid[p]):
+                    p = barg[b]
         min_val = best
-        j = live[p]
+        j = tid[p]
         spc[j] = best
         path[j] = tpath[p]
         sc[nsc] = j
         nsc += 1
-        tspc[p] = np.inf  # retired
+        tspc[p] = np.inf  # retired: never relaxed, never minimal again
         tv[p] = -np.inf
+        b = tblk[p]
+        bleft[b] -= 1
+        bmin[b] = np.inf
+        barg[b] = -1
+        for t in range(lp[b], lp[b + 1]):
+            if tspc[t] < bmin[b]:
+                bmin[b] = tspc[t]
+                barg[b] = t
         if row4col[j] < 0:
             sink = j
         else:
@@ -462,12 +546,33 @@ class L1Assignment:
         self.grid_cells = 0
         self._spc = np.empty(k)
         self._path = np.empty(k, dtype=np.int64)
-        self._live = np.arange(k, dtype=np.int64)  # the live columns
         self.rows_scanned = 0
+        self._blocks()
         if k:
             self._solve()
 
     # ------------------------------------------------------------ initial
+    def _blocks(self, side: int = BLOCK) -> None:
+        """Group the columns into ``side × side`` tiles for
+        :func:`_augment_l1`'s bounds (columns never move)."""
+        if not self.k:
+            self._bcols = np.zeros(0, dtype=np.int64)
+            self._bptr = np.zeros(1, dtype=np.int64)
+            self._bbox = np.zeros((0, 4))
+            return
+        bx = ((self.cx - self.cx.min()) // side).astype(np.int64)
+        by = ((self.cy - self.cy.min()) // side).astype(np.int64)
+        key = bx * (int(by.max()) + 1) + by
+        order = np.argsort(key, kind="stable")  # by block, then index
+        _, first = np.unique(key[order], return_index=True)
+        self._bcols = order.astype(np.int64)
+        self._bptr = np.append(first, self.k).astype(np.int64)
+        xs, ys = self.cx[order], self.cy[order]
+        self._bbox = np.stack([np.minimum.reduceat(xs, first),
+                               np.maximum.reduceat(xs, first),
+                               np.minimum.reduceat(ys, first),
+                               np.maximum.reduceat(ys, first)], axis=1)
+
     def _solve(self) -> None:
         """Exact initial matching and duals from a min-cost flow on the
         grid of the cells' bounding box (module docstring)."""
@@ -562,7 +667,7 @@ class L1Assignment:
         self.col4row[i] = -1
         self.rx[i], self.ry[i] = float(cell[0]), float(cell[1])
         self.u[i] = _row_min(self.rx[i], self.ry[i], self.cx, self.cy,
-                             self.v, self._live)
+                             self.v, self.col_alive)
         self._augment(i)
 
     def delete(self, i: int, j: int) -> None:
@@ -571,7 +676,6 @@ class L1Assignment:
         ij = int(self.row4col[j])
         self.row_alive[i] = False
         self.col_alive[j] = False
-        self._live = np.nonzero(self.col_alive)[0]
         self.col4row[i] = -1
         self.row4col[j] = -1
         if ji == j:
@@ -583,8 +687,9 @@ class L1Assignment:
     def _augment(self, cur: int) -> None:
         self.augmentations += 1
         nsr = _augment_l1(self.rx, self.ry, self.cx, self.cy, self.u,
-                          self.v, self.col4row, self.row4col, self._live,
-                          cur, self._spc, self._path)
+                          self.v, self.col4row, self.row4col,
+                          self.col_alive, self._bcols, self._bptr,
+                          self._bbox, cur, self._spc, self._path)
         self.rows_scanned += nsr
         if not nsr:
             raise ValueError("no perfect matching")

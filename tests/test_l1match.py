@@ -96,6 +96,40 @@ def test_updates_stay_optimal():
     assert steps > 300
 
 
+def test_augmenting_paths_equal_the_dense_kernel():
+    """Started from the dense class's matching and duals, the block-
+    pruned augmenting paths give the same matching and duals, bit for
+    bit, after every update (ties included; blocks of side 1–8)."""
+    rng = np.random.default_rng(2)
+    steps = 0
+    for _ in range(50):
+        k = int(rng.integers(2, 50))
+        cells = random_cells(rng, k, extra=k)
+        rows, cols, extra = cells[:k].copy(), cells[k:2 * k], cells[2 * k:]
+        d = IncrementalAssignment(l1(rows, cols))
+        a = L1Assignment(rows, cols)
+        a._blocks(int(rng.integers(1, 9)))
+        for x in ("col4row", "row4col", "u", "v"):
+            getattr(a, x)[:] = getattr(d, x)
+        for step in range(2 * k):
+            live_r = np.nonzero(d.row_alive)[0]
+            if not live_r.size:
+                break
+            i = int(rng.choice(live_r))
+            if rng.random() < 0.5:
+                cell = (int(extra[step % k, 0]), int(extra[step % k, 1]))
+                a.replace_row(i, cell)
+                d.replace_row(i, l1(np.array([cell]), cols)[0])
+            else:
+                j = int(rng.choice(np.nonzero(d.col_alive)[0]))
+                a.delete(i, j)
+                d.delete(i, j)
+            for x in ("col4row", "row4col", "u", "v"):
+                assert np.array_equal(getattr(a, x), getattr(d, x)), x
+            steps += 1
+    assert steps > 500
+
+
 def test_mwpm_on_the_flow_matching_is_verified():
     """sparse_above = 0: every obstacle-free run uses L1Assignment; its
     schedules pass the verifier (solve replays them), its failures are
