@@ -466,6 +466,6 @@ class Occupancy:
                           self.parent, self.queue, 1 if beside else 0)
         if len(out) and out[0] < 0:
             return None
-        H = self.occ.shape[1]
-        x0, y0 = self.x0, self.y0
-        return [(v // H + x0, v % H + y0) for v in out.tolist()]
+        xs, ys = np.divmod(out, self.occ.shape[1])
+        return list(zip((xs + self.x0).tolist(), (ys + self.y0).tolist(),
+                        strict=True))
