@@ -18,6 +18,9 @@ Choices (ALGORITHMS.md §9, question 6)
   every transfer (default) by one shortest augmenting path
   (:class:`heuristics.local.IncrementalAssignment`); any minimum matching
   is a valid ``π``, so this differs from a fresh SciPy solve only in ties.
+  Without obstacles and above ``sparse_above`` tiles to match, the
+  matching is :class:`heuristics.l1match.L1Assignment` instead (a grid
+  min-cost flow, then the same augmenting paths without a k×k matrix).
 - *Order.* Removable tiles by (−matched distance, ``(y, x)``). ``literal``
   tries only the first; ``scan`` tries them all in order.
 - *Target cell.* ``q`` minimises (distance to ``π(ℓ)``, carry cost,
