@@ -217,12 +217,13 @@ def test_tight_somewhere_and_stronger_than_best_on_separated():
     """Equal to OPT on some instances (an upward error would show), and
     strictly above every other registered bound but ``flow_lp`` on most
     separated and two-bisector instances n = 5..6 (and above ``flow_lp``
-    too on some: neither dominates)."""
+    too somewhere: 1 of these 24 since flow_lp's standing walk cuts, 3
+    before)."""
     tight = better = above_all = total = 0
     for inst in sample(36, 30, 5, 6):
         if inst.name.startswith("rand-overlap"):
             continue
-        res = solve(inst, "astar", time_limit=60)
+        res = solve(inst, "astar", time_limit=60, root_bounds=False)
         assert res.status.value == "optimal"
         v = marginal_bound(inst)
         assert v <= res.cost + EPS
@@ -232,7 +233,7 @@ def test_tight_somewhere_and_stronger_than_best_on_separated():
         total += 1
     assert tight >= 2
     assert better >= (2 * total) // 3, (better, total)
-    assert above_all >= 3, (above_all, total)
+    assert above_all >= 1, (above_all, total)
 
 
 def test_shapes_from_the_moment_docstring():
