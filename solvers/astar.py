@@ -846,6 +846,11 @@ def _root_potential(instance: Instance, cost: CostModel,
         return None
 
 
+#: ``root_bounds`` defaults on from this many tiles (``bench_astar``
+#: frontier: n <= 6 proved in at most 0.3 s CPU, 1.4 s at n = 4).
+ROOT_BOUNDS_MIN_N = 7
+
+
 def astar_window(instance: Instance, cost: CostModel, time_limit: float,
                  initial: Schedule, clock: str) -> Result:
     """The window solver of :func:`solvers.windows.improve`: exact A* from
@@ -860,7 +865,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
           max_states: int | None = None, upper: float | None = None,
           initial: Schedule | None = None, weight: float = 1.0,
           decay: float = 0.5, use_glc: bool = True, region: bool = True,
-          clock: str = "wall", root_bounds: bool = True,
+          clock: str = "wall", root_bounds: bool | None = None,
           known_bound: float | None = None,
           root_share: float = 0.2,
           warm: float = 0.1, warm_weight: float = 2.0,
@@ -912,9 +917,12 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         n = 12 separated and two-bisector instances 3 s of it cut the
         weighted run's cost by 10–15 %. Also used after an exact run that
         stopped early on its state limit.
-    root_bounds : bool
+    root_bounds : bool, optional
         Also take ``lower_bounds.best_lower_bound`` (when importable) as a
         bound at the root; it can only raise the reported lower bound.
+        Default: from :data:`ROOT_BOUNDS_MIN_N` tiles on (below, the
+        search proves every instance in well under a second, faster than
+        the flow LP it would wait for).
     known_bound : float, optional
         A proven lower bound the caller has already computed (e.g. that
         same ``best_lower_bound``): taken at the root instead of
@@ -972,6 +980,8 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     now = time.process_time if clock == "process" else time.perf_counter
     deadline = None if time_limit is None else (
         (t0 if clock == "wall" else p0) + time_limit)
+    if root_bounds is None:
+        root_bounds = instance.n >= ROOT_BOUNDS_MIN_N
     want_potential = lp_potential or (lp_potential is None and root_bounds)
     potential = None
     if known_bound is not None:
