@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from heuristics.local import MatchingUpdates
 from instances.jit import njit
 
 INF = np.inf
@@ -502,7 +503,7 @@ def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
     return nsr
 
 
-class L1Assignment:
+class L1Assignment(MatchingUpdates):
     """Min-weight perfect matching of row cells to column cells under the
     L1 distance, kept optimal under updates; see the module docstring.
 
@@ -669,20 +670,6 @@ class L1Assignment:
         self.u[i] = _row_min(self.rx[i], self.ry[i], self.cx, self.cy,
                              self.v, self.col_alive)
         self._augment(i)
-
-    def delete(self, i: int, j: int) -> None:
-        """Delete row ``i`` and column ``j`` and re-optimise."""
-        ji = int(self.col4row[i])
-        ij = int(self.row4col[j])
-        self.row_alive[i] = False
-        self.col_alive[j] = False
-        self.col4row[i] = -1
-        self.row4col[j] = -1
-        if ji == j:
-            return
-        self.row4col[ji] = -1
-        self.col4row[ij] = -1
-        self._augment(ij)
 
     def _augment(self, cur: int) -> None:
         self.augmentations += 1

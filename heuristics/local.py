@@ -161,7 +161,36 @@ class Zobrist:
 
 
 # ---------------------------------------------------------------- matching
-class IncrementalAssignment:
+class MatchingUpdates:
+    """The deletion step shared by the incremental assignments
+    (:class:`IncrementalAssignment`, :class:`heuristics.l1match.
+    L1Assignment`): both keep ``row_alive``, ``col_alive``, ``col4row``,
+    ``row4col`` and re-optimise by one augmenting path (``_augment``)."""
+
+    row_alive: np.ndarray
+    col_alive: np.ndarray
+    col4row: np.ndarray
+    row4col: np.ndarray
+
+    def _augment(self, cur: int) -> None:
+        raise NotImplementedError
+
+    def delete(self, i: int, j: int) -> None:
+        """Delete row ``i`` and column ``j`` and re-optimise."""
+        ji = int(self.col4row[i])
+        ij = int(self.row4col[j])
+        self.row_alive[i] = False
+        self.col_alive[j] = False
+        self.col4row[i] = -1
+        self.row4col[j] = -1
+        if ji == j:
+            return
+        self.row4col[ji] = -1
+        self.col4row[ij] = -1
+        self._augment(ij)
+
+
+class IncrementalAssignment(MatchingUpdates):
     """Min-weight perfect matching of a square cost matrix, kept optimal
     under updates by shortest augmenting paths (successive shortest paths,
     as in Crouse's LAPJV variant used by SciPy).
@@ -233,20 +262,6 @@ class IncrementalAssignment:
         red = np.where(self.col_alive, self.c[i] - self.v, INF)
         self.u[i] = red.min()
         self._augment(i)
-
-    def delete(self, i: int, j: int) -> None:
-        """Delete row ``i`` and column ``j`` and re-optimise."""
-        ji = int(self.col4row[i])
-        ij = int(self.row4col[j])
-        self.row_alive[i] = False
-        self.col_alive[j] = False
-        self.col4row[i] = -1
-        self.row4col[j] = -1
-        if ji == j:
-            return
-        self.row4col[ji] = -1
-        self.col4row[ij] = -1
-        self._augment(ij)
 
     def _augment(self, cur: int) -> None:
         self.augmentations += 1
