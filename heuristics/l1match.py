@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from heuristics.local import MatchingUpdates
+from heuristics.local import MatchingUpdates, flip_path
 from instances.jit import njit
 
 INF = np.inf
@@ -491,15 +491,7 @@ def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
     for q in range(nsc):
         j = sc[q]
         v[j] -= min_val - spc[j]
-    j = sink
-    while True:
-        i = path[j]
-        row4col[j] = i
-        nj = col4row[i]
-        col4row[i] = j
-        j = nj
-        if i == cur:
-            break
+    flip_path(path, row4col, col4row, sink, cur)
     return nsr
 
 

@@ -319,6 +319,22 @@ class IncrementalAssignment(MatchingUpdates):
 
 
 @njit(cache=True)
+def flip_path(path, row4col, col4row, sink, cur):
+    """Augment along the shortest path found: from ``sink`` back to row
+    ``cur`` every column takes the row that reached it (the dense and the
+    L1 augmenting kernels share it)."""
+    j = sink
+    while True:
+        i = path[j]
+        row4col[j] = i
+        nj = col4row[i]
+        col4row[i] = j
+        j = nj
+        if i == cur:
+            break
+
+
+@njit(cache=True)
 def _augment_kernel(c: np.ndarray, u: np.ndarray, v: np.ndarray,
                     col4row: np.ndarray, row4col: np.ndarray,
                     col_alive: np.ndarray, cur: int) -> bool:
@@ -376,15 +392,7 @@ def _augment_kernel(c: np.ndarray, u: np.ndarray, v: np.ndarray,
     for j in range(k):
         if sc[j]:
             v[j] -= min_val - spc[j]
-    j = sink
-    while True:
-        i = path[j]
-        row4col[j] = i
-        nj = col4row[i]
-        col4row[i] = j
-        j = nj
-        if i == cur:
-            break
+    flip_path(path, row4col, col4row, sink, cur)
     return True
 
 
