@@ -47,7 +47,12 @@ from typing import Any
 
 from instances.cost import CostModel
 from instances.instance import Instance
-from instances.io import instance_to_json, json_safe, schedule_from_dict
+from instances.io import (
+    instance_to_json,
+    json_safe,
+    schedule_from_dict,
+    write_atomic,
+)
 from instances.result import Status
 from instances.schedule import Schedule
 from instances.verify import verify
@@ -95,16 +100,12 @@ def write_entries(path: str | os.PathLike,
                   entries: dict[int, dict[str, Any]]) -> None:
     """Write entries in index order, gzip with a fixed mtime (the bytes
     depend on the content only), atomically."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
     with gzip.GzipFile(filename="", mode="wb", fileobj=buf, mtime=0,
                        compresslevel=9) as g:
         for i in sorted(entries):
             g.write((_entry_line(entries[i]) + "\n").encode("utf-8"))
-    tmp = p.with_name(p.name + ".tmp")
-    tmp.write_bytes(buf.getvalue())
-    os.replace(tmp, p)
+    write_atomic(path, buf.getvalue())
 
 
 def _entry_line(d: dict[str, Any]) -> str:

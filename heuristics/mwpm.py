@@ -295,30 +295,19 @@ def mwpm(instance: Instance, *, cost: CostModel,
             rows = np.nonzero(match.row_alive)[0]
             w = match.weights(rows)
             rc = row_cell[rows]
-            if oracle is not None and mode == "literal":
-                # only the first removable row of the (−w, y, x) order
+            if oracle is not None:
+                # one compiled articulation pass, every row at once
                 oracle.new_step()
                 oracle.stats["tarjan"] += 1
                 cut = occ.cut_mask()
                 ok = np.nonzero(cut[rc[:, 0] - occ.x0,
                                     rc[:, 1] - occ.y0] == 0)[0]
-                if ok.size:
-                    wk = w[ok]
-                    top = ok[wk == wk.max()]
+                if mode == "literal" and ok.size:
+                    # only the first removable row of the (−w, y, x) order
+                    top = ok[w[ok] == w[ok].max()]
                     order = top[np.lexsort((rc[top, 0], rc[top, 1]))[:1]]
                 else:
-                    order = ok
-
-                def is_rem(_c: Cell) -> bool:
-                    return True
-            elif oracle is not None:
-                order = np.lexsort((rc[:, 0], rc[:, 1], -w))
-                # one compiled articulation pass, every row at once
-                oracle.new_step()
-                oracle.stats["tarjan"] += 1
-                cut = occ.cut_mask()
-                ok = cut[rc[order, 0] - occ.x0, rc[order, 1] - occ.y0] == 0
-                order = order[ok]
+                    order = ok[np.lexsort((rc[ok, 0], rc[ok, 1], -w[ok]))]
 
                 def is_rem(_c: Cell) -> bool:
                     return True

@@ -948,7 +948,8 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         (:func:`lower_bounds.flow_lp.flow_lp_potential`: the root LP's
         duals, a linear bound valid for every state) to the heuristic's
         maximum; default: with ``root_bounds``. It takes one LP solve
-        (a tenth of the time limit at most) and about a microsecond per
+        (shared with the ``flow_lp`` root bound, within ``root_share`` of
+        the time limit; alone, a tenth) and about a microsecond per
         state. ``meta["potential"]`` says whether it ran.
 
     Returns
@@ -983,37 +984,32 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     if root_bounds is None:
         root_bounds = instance.n >= ROOT_BOUNDS_MIN_N
     want_potential = lp_potential or (lp_potential is None and root_bounds)
+    library = known_bound is None and root_bounds
+    # the expensive root bounds (LPs) may take root_share of the time; the
+    # potential's LP is the flow_lp bound's, solved once for both (alone,
+    # it may take a tenth)
+    share = root_share if library else 0.1
+    b_end = (None if time_limit is None
+             else time.perf_counter() + share * time_limit)
     potential = None
+    held: dict[str, float] = {}
+    if want_potential:
+        potential = _root_potential(
+            instance, cost,
+            None if b_end is None else b_end - time.perf_counter())
+        if potential is not None and library:
+            from lower_bounds.flow_lp import lp_value_bound
+
+            held["flow_lp"] = lp_value_bound(potential.root, cost)
     if known_bound is not None:
         extra, extra_src = float(known_bound), "caller"
-        if want_potential:
-            potential = _root_potential(
-                instance, cost,
-                None if time_limit is None else 0.1 * time_limit)
     elif root_bounds:
-        # the expensive bounds (LPs) may take root_share of the time; the
-        # potential's LP is the flow_lp bound's, solved once for both
-        b_end = (None if time_limit is None
-                 else time.perf_counter() + root_share * time_limit)
-        held = {}
-        if want_potential:
-            potential = _root_potential(
-                instance, cost,
-                None if b_end is None else b_end - time.perf_counter())
-            if potential is not None:
-                from lower_bounds.flow_lp import lp_value_bound
-
-                held["flow_lp"] = lp_value_bound(potential.root, cost)
         extra, extra_src = _library_bound(
             instance, cost,
             None if b_end is None else max(0.0, b_end - time.perf_counter()),
             held)
     else:
         extra, extra_src = 0.0, None
-        if want_potential:
-            potential = _root_potential(
-                instance, cost,
-                None if time_limit is None else 0.1 * time_limit)
     seed_cost = math.inf
     if seed_sched is not None:
         seed_cost = verify(instance, seed_sched, cost).cost

@@ -119,7 +119,6 @@ def _repair_planners() -> dict[str, Callable[..., Result]]:
 def _windows(ts: nb.TripSchedule, rng: random.Random, deadline: float,
              now: Callable[[], float], slice_s: float) -> bool:
     """Exact-A* windows of :func:`solvers.lns.improve` for a time slice."""
-
     st = ts.stats.setdefault("windows", [0, 0])
     st[0] += 1
     before = ts.total()
