@@ -175,3 +175,56 @@ def test_limits_give_valid_bound_and_schedule() -> None:
                 hit += 1
                 assert res.meta["reason"] in ("state limit", "time limit")
     assert hit >= 3
+
+
+@pytest.mark.parametrize("cost", [CostModel.unit(),
+                                  CostModel.expensive_pickup(3)],
+                         ids=["unit", "pickup3"])
+def test_flow_lp_potential_in_the_heuristic_keeps_optimality(
+        cost: CostModel) -> None:
+    """With the flow LP's dual potential in h (``lp_potential=True``;
+    by default it is off below seven tiles) both engines still return the
+    brute-force optimum."""
+    ran = 0
+    for inst in _instances(16, 3, 6, 300):
+        _both(inst, cost, lp_potential=True)
+        if inst.start != inst.target:
+            res = solve(inst, "astar", cost=cost, engine="compiled",
+                        lp_potential=True)
+            ran += res.meta["potential"]
+    assert ran >= 8, ran
+
+
+def test_compiled_potential_equals_flow_potential_value() -> None:
+    """``astar_core._potential`` on the universe tables equals
+    :meth:`FlowPotential.value` on random configurations and robot cells
+    (cut premises included)."""
+    import numpy as np
+
+    from lower_bounds.flow_lp import flow_lp_potential
+
+    rng = random.Random(5)
+    checked = with_cuts = 0
+    for inst in _instances(30, 4, 7, 400):
+        pot = flow_lp_potential(inst)
+        if pot is None:
+            continue
+        with_cuts += len(pot.cut_w) > 0
+        pts = inst.start | inst.target
+        xs = [p[0] for p in pts]
+        ys = [p[1] for p in pts]
+        cells = [(x, y) for x in range(min(xs) - 3, max(xs) + 4)
+                 for y in range(min(ys) - 3, max(ys) + 4)]
+        index = {c: i for i, c in enumerate(cells)}
+        inT = np.array([c in inst.target for c in cells])
+        tabs = astar_core._pot_tables(pot, cells, index, inT)
+        for _ in range(20):
+            tiles = frozenset(rng.sample(cells, inst.n))
+            robot = rng.choice(sorted(tiles))
+            row = np.array(sorted(index[c] for c in tiles), dtype=np.int32)
+            inC = np.zeros(len(cells), dtype=np.int64)
+            inC[row] = 1
+            got = astar_core._potential(row, index[robot], inT, inC, 1, tabs)
+            assert got == pytest.approx(pot.value(tiles, robot), abs=1e-9)
+            checked += 1
+    assert checked >= 200 and with_cuts >= 3, (checked, with_cuts)
