@@ -144,25 +144,18 @@ def paper_costs_from_rows(path: str | os.PathLike, set_name: str
                           ) -> dict[int, dict[str, float]]:
     """Cheapest verified unit cost per paper algorithm and index, from a
     results file of ``tilemover run``/``reproduce`` (.jsonl or .jsonl.gz)."""
-    p = Path(path)
-    if not p.exists():
-        return {}
-    opener = gzip.open if p.suffix == ".gz" else open
+    from experiments.runner import read_rows
+
     out: dict[int, dict[str, float]] = {}
-    with opener(p, "rt", encoding="utf-8") as f:
-        for line in f:
-            try:
-                r = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            if (r.get("set") != set_name or r.get("algorithm") not in PAPER
-                    or r.get("cost_model", "unit") != "unit"
-                    or not r.get("verified") or r.get("cost") is None
-                    or not isinstance(r.get("index"), int)):
-                continue
-            d = out.setdefault(r["index"], {})
-            a = r["algorithm"]
-            d[a] = min(d.get(a, float("inf")), float(r["cost"]))
+    for r in read_rows(path):
+        if (r.get("set") != set_name or r.get("algorithm") not in PAPER
+                or r.get("cost_model", "unit") != "unit"
+                or not r.get("verified") or r.get("cost") is None
+                or not isinstance(r.get("index"), int)):
+            continue
+        d = out.setdefault(r["index"], {})
+        a = r["algorithm"]
+        d[a] = min(d.get(a, float("inf")), float(r["cost"]))
     return out
 
 

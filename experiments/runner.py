@@ -9,6 +9,7 @@ one machine or over a Dask cluster with the same rows.
 from __future__ import annotations
 
 import contextlib
+import gzip
 import hashlib
 import json
 import os
@@ -183,19 +184,24 @@ def _jsonable(obj: Any) -> Any:
 
 # ------------------------------------------------------------ resume
 def read_rows(path: str | os.PathLike) -> list[dict[str, Any]]:
-    """Complete rows of a results file; a torn trailing line is ignored."""
+    """Complete rows of a results file (``.jsonl``, or ``.jsonl.gz`` as
+    the bundled reproduction ships); a torn trailing line is ignored."""
     p = Path(path)
     if not p.exists():
         return []
     rows = []
-    with p.open(encoding="utf-8") as fh:
-        for line in fh:
-            if not line.endswith("\n"):
-                break  # torn write from a killed run
-            try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError:
-                continue
+    opener = gzip.open if p.suffix == ".gz" else open
+    with opener(p, "rt", encoding="utf-8") as fh:
+        try:
+            for line in fh:
+                if not line.endswith("\n"):
+                    break  # torn write from a killed run
+                try:
+                    rows.append(json.loads(line))
+                except json.JSONDecodeError:
+                    continue
+        except EOFError:  # a truncated .gz: keep the complete rows
+            pass
     return rows
 
 

@@ -167,3 +167,22 @@ def test_rows_are_strict_json(tmp_path):
     assert _stable(new) == _stable(rows)
     with pytest.raises(ValueError):
         _strict_loads('{"a": Infinity}')
+
+
+def test_read_rows_reads_gzip_and_stops_at_a_torn_end(tmp_path):
+    """``.jsonl.gz`` rows read as plain ones; a cut-off archive keeps the
+    rows before the cut (and the torn line is dropped)."""
+    import gzip
+    import json
+
+    rows = [{"i": i, "cost": 10 + i} for i in range(300)]
+    text = "".join(json.dumps(r) + "\n" for r in rows)
+    plain, gz = tmp_path / "r.jsonl", tmp_path / "r.jsonl.gz"
+    plain.write_text(text)
+    gz.write_bytes(gzip.compress(text.encode()))
+    assert read_rows(plain) == rows == read_rows(gz)
+    data = gz.read_bytes()
+    cut = tmp_path / "cut.jsonl.gz"
+    cut.write_bytes(data[: len(data) // 2])
+    part = read_rows(cut)
+    assert 0 < len(part) < len(rows) and part == rows[: len(part)]
