@@ -60,12 +60,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--bounds", default="best",
                     choices=["best", "chain", "none"])
+    ap.add_argument("--no-potential", action="store_true",
+                    help="without the flow potential rows (lp_potential)")
     ap.add_argument("--verbose", action="store_true")
     args = ap.parse_args(argv)
     cost = CostModel.unit()
     print(f"# exact models, unit cost, limit {args.time_limit:g} s, "
           f"{args.count} instances per n, seed {args.seed}, 1 worker, "
-          f"bounds {args.bounds}, load {os.getloadavg()[0]:.2f}")
+          f"bounds {args.bounds}, potential {not args.no_potential}, "
+          f"load {os.getloadavg()[0]:.2f}")
     print(f"{'model':6} {'n':>2} {'proven':>7} {'median_s':>9} "
           f"{'max_s':>7} {'median_opt':>10} {'median_cells':>12} "
           f"{'median_H':>8} {'load':>5}  proofs")
@@ -86,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
             for k, inst in enumerate(insts):
                 t0 = time.perf_counter()
                 res = solve(inst, model, cost=cost,
-                            time_limit=args.time_limit, bounds=args.bounds)
+                            time_limit=args.time_limit, bounds=args.bounds,
+                            lp_potential=not args.no_potential)
                 dt = time.perf_counter() - t0
                 times.append(dt)
                 ok = res.status == Status.OPTIMAL

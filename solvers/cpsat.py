@@ -171,6 +171,7 @@ def cpsat(instance: Instance, *, cost: CostModel,
           num_workers: int = 1, region: str = "auto", margin: int = 1,
           max_rounds: int = 4, log: bool = False, cuts: bool = True,
           strict: bool = True, bounds: str = "best",
+          lp_potential: bool = True,
           sat_params: dict[str, Any] | None = None,
           **params: Any) -> Result:
     """Solve ``instance`` exactly with the CP-SAT time-indexed model.
@@ -212,6 +213,13 @@ def cpsat(instance: Instance, *, cost: CostModel,
     bounds : {"best", "chain", "none"}
         Which lower bound feeds the ``objective ≥ LB`` row and the proof
         by a bound (``"none"``: only the model proves; for tests).
+    lp_potential : bool
+        With ``bounds="best"`` and ``cuts``: solve the start's flow LP once
+        (at most a fifth of the limit) and write its dual potential
+        (:func:`lower_bounds.flow_lp.flow_lp_potential`, a lower bound on
+        the cost-to-go of every state) as a row at every state: cost of
+        the steps from t on ≥ potential of state t. The same LP gives
+        the ``flow_lp`` root bound.
     sat_params : dict, optional
         Extra ``SatParameters`` fields; unknown ``**params`` that name a
         ``SatParameters`` field are passed on too.
@@ -239,5 +247,6 @@ def cpsat(instance: Instance, *, cost: CostModel,
         cost=cost, time_limit=time_limit, seed=seed, initial=initial,
         horizon=horizon, region=region, margin=margin,
         max_rounds=max_rounds, strict=strict, bounds=bounds,
+        potential=lp_potential and cuts,
         params={"num_workers": num_workers, "cuts": cuts, "strict": strict,
-                **extra}, meta=meta)
+                "lp_potential": lp_potential, **extra}, meta=meta)

@@ -28,6 +28,7 @@ from solvers.timeexp import (
     MV,
     NOP,
     PK,
+    PotentialRow,
     TimeModel,
     Trajectory,
     check_deadline,
@@ -78,6 +79,8 @@ class Formulation:
     em: dict = field(default_factory=dict)
     z: list = field(default_factory=list)
     zl: list = field(default_factory=list)
+    pq: dict = field(default_factory=dict)
+    py: dict = field(default_factory=dict)
     objective: Any = None
 
     def hint(self, traj: Trajectory):
@@ -121,6 +124,16 @@ class Formulation:
         for t, zt in enumerate(tm.cumulative_cost(traj, trips_only=True)):
             if t > 0 and self.zl:
                 yield self.zl[t], zt
+        if self.pq or self.py:
+            prow = tm.potential_row(POTENTIAL_UNIT)
+            for t, q in self.pq.items():
+                _tiles, rob, car = traj.states[t]
+                yield q, prow.carry[rob] if car else 0
+            for (k, t), y in self.py.items():
+                tiles, rob, _car = traj.states[t]
+                _w, side, m, m_target, blocked = prow.cuts[k]
+                yield y, int(rob in side and (m in tiles) != m_target
+                             and not any(i in tiles for i in blocked))
 
     def actions(self, is_true) -> list[tuple[str, int]]:
         """Per-step actions of a solution (``is_true(var)`` reads it)."""
@@ -328,8 +341,53 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
                 lhs = (lsum(coef[i] * x[i, t] for i in range(V) if coef[i])
                        + const + carry * c[t])
                 em.add(lhs <= (zl[H] - zl[t] if side == "rest" else zl[t]))
+    prow = tm.potential_row(POTENTIAL_UNIT) if cuts else None
+    if prow is not None:
+        _potential_rows(tm, em, F, prow, deadline)
     F.objective = z[H]
     em.add(F.objective >= lb_scaled)
     if obj_cap is not None:
         em.add(F.objective <= obj_cap)
     return F
+
+
+#: Integer units per objective unit of the flow-potential rows (their
+#: rounding loses < (n + 2 + cuts) / POTENTIAL_UNIT of the bound).
+POTENTIAL_UNIT = 1000
+
+
+def _potential_rows(tm: TimeModel, em: Emitter, F: Formulation,
+                    prow: PotentialRow, deadline: float | None) -> None:
+    """The flow potential as a cost-to-go row at every state t < H
+    (proof: :meth:`solvers.timeexp.TimeModel.potential_row`).
+
+    Products become variables bounded below by their linearisation:
+    ``q[t] ≥ Σ carry[i]·r[i,t] − M·(1 − c[t])``, ``q[t] ≥ lo·c[t]``
+    (``lo = min(0, min carry)``, ``M = max(0, max carry)``: on 0/1 points
+    the least such ``q`` is ``c[t]·carry[robot]``), and ``y[k,t] ≥ [robot
+    on side] + [m misplaced] − 1 − Σ_blocked x``, ``y ≥ 0`` (the least
+    such ``y`` is cut k's premise)."""
+    V, H = len(tm.cells), tm.horizon
+    x, r, c, z = F.x, F.r, F.c, F.z
+    lsum = em.lsum
+    K = prow.unit
+    lo = min(0, min(prow.carry))
+    M = max(0, max(prow.carry))
+    for t in range(H):
+        check_deadline(deadline)
+        terms = [prow.tile[i] * x[i, t] for i in range(V) if prow.tile[i]]
+        terms += [prow.robot[i] * r[i, t] for i in range(V)
+                  if prow.robot[i]]
+        if (lo or M) and tm.c_fixed(t) != 0:
+            q = F.pq[t] = em.num(f"pq{t}", lo, M)
+            em.add(q >= lsum(prow.carry[i] * r[i, t] for i in range(V)
+                             if prow.carry[i]) - M * (1 - c[t]))
+            em.add(q >= lo * c[t])
+            terms.append(q)
+        for k, (w, side, m, m_target, blocked) in enumerate(prow.cuts):
+            y = F.py[k, t] = em.bool(f"py{k}_{t}")
+            mis = (1 - x[m, t]) if m_target else x[m, t]
+            em.add(y >= lsum(r[i, t] for i in side) + mis - 1
+                   - lsum(x[i, t] for i in blocked))
+            terms.append(w * y)
+        em.add(lsum(terms) + prow.const <= K * (z[H] - z[t]))

@@ -606,6 +606,7 @@ def ilp(instance: Instance, *, cost: CostModel,
         threads: int | None = None, region: str = "auto",
         margin: int = 1, max_rounds: int = 4, msg: bool = False,
         cuts: bool = True, strict: bool = True, bounds: str = "best",
+        lp_potential: bool = True,
         highs_options: dict[str, Any] | None = None,
         modeller: str = "highspy", **params: Any) -> Result:
     """Solve ``instance`` exactly with the MILP time-indexed model.
@@ -646,7 +647,7 @@ def ilp(instance: Instance, *, cost: CostModel,
         "ilp", _backend(threads, msg, opts, cuts, modeller), instance,
         cost=cost, time_limit=time_limit, seed=seed, initial=initial,
         horizon=horizon, region=region, margin=margin, max_rounds=max_rounds,
-        strict=strict, bounds=bounds,
+        strict=strict, bounds=bounds, potential=lp_potential and cuts,
         params={"threads": threads, "cuts": cuts, "strict": strict,
-                "modeller": modeller,
+                "modeller": modeller, "lp_potential": lp_potential,
                 **opts}, meta=meta)

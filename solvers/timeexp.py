@@ -59,6 +59,8 @@ from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
 from instances.verify import verify
 
 EPS = 1e-9
+#: Share of the time limit the root flow LP (potential rows) may take.
+POTENTIAL_SHARE = 0.2
 NOP, MV, PK, DP = "nop", "mv", "pk", "dp"
 
 
@@ -131,20 +133,38 @@ def chain_matching(instance: Instance, cost: CostModel,
     return float(sum(mat[i][j] for i, j in zip(rows, cols, strict=True)))
 
 
-def external_lower_bound(instance: Instance, cost: CostModel
+def external_lower_bound(instance: Instance, cost: CostModel,
+                         held: dict[str, float] | None = None
                          ) -> tuple[float | None, str]:
-    """``lower_bounds.best_lower_bound`` if that module provides it."""
+    """``lower_bounds.best_lower_bound`` if that module provides it; the
+    bounds in ``held`` (already computed) are taken as they are."""
+    held = held or {}
     try:
-        import lower_bounds
+        from lower_bounds import all_bounds
 
-        fn = getattr(lower_bounds, "best_lower_bound", None)
-        if fn is None:
-            return None, "lower_bounds.best_lower_bound not available"
-        val = fn(instance, cost=cost)
-        val = getattr(val, "value", val)
-        return float(val), "lower_bounds.best_lower_bound"
+        vals = {**all_bounds(instance, None, cost, skip=held), **held}
     except Exception as exc:  # a missing or broken helper is not fatal
         return None, f"lower_bounds failed: {type(exc).__name__}: {exc}"
+    if not vals:
+        return 0.0, "lower_bounds.best_lower_bound"
+    return float(max(vals.values())), "lower_bounds.best_lower_bound"
+
+
+def root_potential(instance: Instance, cost: CostModel,
+                   time_limit: float | None) -> Any:
+    """The flow-LP potential of the start
+    (:func:`lower_bounds.flow_lp.flow_lp_potential`), or ``None``
+    (declined, unsolved in ``time_limit``, or failed)."""
+    try:
+        from lower_bounds.flow_lp import TIME_LIMIT, flow_lp_potential
+
+        lim = TIME_LIMIT if time_limit is None else min(TIME_LIMIT,
+                                                        time_limit)
+        if lim <= 0:
+            return None
+        return flow_lp_potential(instance, cost=cost, time_limit=lim)
+    except Exception:  # a broken bound must not stop the solver
+        return None
 
 
 # ---------------------------------------------------------------- region
@@ -215,6 +235,32 @@ def proven_horizon(cost: CostModel, ub: float) -> int | None:
 
 
 # ---------------------------------------------------------------- model
+@dataclass(frozen=True)
+class PotentialRow:
+    """:meth:`TimeModel.potential_row`: ``Σ tile[i]·x[i,t] + Σ
+    robot[i]·r[i,t] + c[t]·carry[robot cell] + const + Σ_k w_k·[cut k]
+    ≤ unit·(z[H] − z[t])`` (``z`` in objective units); cut ``k`` =
+    ``(w, side, m, m_in_target, blocked)`` holds when the robot is on a
+    cell of ``side``, cell ``m`` is misplaced and no cell of ``blocked``
+    holds a tile."""
+
+    unit: int
+    const: int
+    tile: tuple[int, ...]
+    robot: tuple[int, ...]
+    carry: tuple[int, ...]
+    cuts: tuple[tuple[int, tuple[int, ...], int, bool, tuple[int, ...]],
+                ...]
+
+
+def pot_tol() -> float:
+    """The tolerance :class:`FlowPotential` subtracts (already in its
+    ``value``, not in its arrays)."""
+    from lower_bounds.flow_lp import POTENTIAL_TOL
+
+    return POTENTIAL_TOL
+
+
 @dataclass
 class TimeModel:
     """One time-expanded model: the data both formulations are built from.
@@ -232,6 +278,9 @@ class TimeModel:
     horizon: int
     weights: tuple[int, int, int, int]
     scale: int
+    #: a :class:`lower_bounds.flow_lp.FlowPotential` of the start (or
+    #: ``None``): written as a cost-to-go row at every state
+    potential: Any = None
     index: dict[Cell, int] = field(init=False)
     arcs: tuple[tuple[int, int], ...] = field(init=False)
     out_arcs: tuple[tuple[int, ...], ...] = field(init=False)
@@ -372,8 +421,47 @@ class TimeModel:
         return out
 
     def stats(self) -> dict[str, int]:
-        return {"cells": len(self.cells), "arcs": len(self.arcs),
-                "horizon": self.horizon}
+        out = {"cells": len(self.cells), "arcs": len(self.arcs),
+               "horizon": self.horizon}
+        if self.potential is not None:
+            out["potential_cuts"] = len(self.potential.cut_w)
+        return out
+
+    def potential_row(self, unit: int) -> PotentialRow | None:
+        """The flow potential in integer coefficients (``unit`` per
+        objective unit), or ``None`` without one.
+
+        Proof: ``FlowPotential.value`` is a lower bound on the cost-to-go
+        of every state (its docstring); with ``K = unit·scale`` each of
+        its terms is rounded *down* to a multiple of ``1/K`` times a 0/1
+        indicator, so ``K·value(s) ≥ row(s)`` on every state ``s``, and
+        ``z`` counts cost in units of ``1/scale``. The
+        carried-tile term ``carry[r̄]·c`` and each cut's premise (robot on
+        its side ∧ ``m`` misplaced ∧ no tile on its split cells) are
+        products; :func:`solvers.formulation.build` writes them as
+        variables bounded below by their linearisation, which equals the
+        product on 0/1 points, so ``row ≤ K·(z[H] − z[t])`` holds on every
+        plan of the model."""
+        pot = self.potential
+        if pot is None:
+            return None
+        K = unit * self.scale
+        idx = [pot.index(c) for c in self.cells]
+        tile = tuple(math.floor(K * float(pot.tile[k])) for k in idx)
+        robot = tuple(math.floor(K * float(pot.robot[k])) for k in idx)
+        carry = tuple(math.floor(K * float(pot.carry[k])) for k in idx)
+        const = math.floor(K * (pot.const - pot_tol()))
+        cuts = []
+        for k in range(len(pot.cut_w)):
+            w = math.floor(K * float(pot.cut_w[k]))
+            m = self.index.get(pot.cut_m[k])
+            if w <= 0 or m is None:
+                continue  # dropping a term of weight >= 0 stays valid
+            side = tuple(i for i, j in enumerate(idx) if pot.cut_robot[k, j])
+            split = set(int(q) for q in pot.cut_split[k])
+            blocked = tuple(i for i, j in enumerate(idx) if j in split)
+            cuts.append((w, side, m, pot.cut_m[k] in pot.target, blocked))
+        return PotentialRow(unit, const, tile, robot, carry, tuple(cuts))
 
     # Hints and decoding ----------------------------------------------
     def trajectory(self, schedule: Schedule) -> Trajectory | None:
@@ -706,7 +794,7 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
               region: str, margin: int, max_rounds: int,
               params: dict[str, Any], meta: dict[str, Any],
               screen_share: float = 0.5, strict: bool = True,
-              bounds: str = "best") -> Result:
+              bounds: str = "best", potential: bool = True) -> Result:
     """The solve loop shared by ``cpsat`` and ``ilp``.
 
     1. Upper bound: ``initial`` (verified) or GLC; lower bound: max of
@@ -774,7 +862,18 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
     if bounds not in ("best", "chain", "none"):
         raise ValueError("bounds must be 'best', 'chain' or 'none'")
     params["bounds"] = bounds
-    lb_ext, lb_src = (external_lower_bound(instance, cost)
+    pot = None
+    held: dict[str, float] = {}
+    if bounds == "best" and potential:
+        # the root flow LP once: a row per state and the flow_lp bound
+        pot = root_potential(instance, cost, None if time_limit is None
+                             else POTENTIAL_SHARE * time_limit)
+        if pot is not None:
+            from lower_bounds.flow_lp import lp_value_bound
+
+            held["flow_lp"] = lp_value_bound(pot.root, cost)
+    meta["potential"] = pot is not None
+    lb_ext, lb_src = (external_lower_bound(instance, cost, held)
                       if bounds == "best" else (None, f"bounds={bounds}"))
     meta["lb_chain_matching"] = lb_chain
     meta["lb_external"] = lb_ext
@@ -892,7 +991,7 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
             rounds.append({"cells": len(cells), "horizon": H,
                            "status": "skipped", "skipped": too_large})
             break
-        model = TimeModel(instance, tuple(cells), H, weights, scale)
+        model = TimeModel(instance, tuple(cells), H, weights, scale, pot)
         if cap is not None:
             model_exact = exact_for(cap / scale, cells, H)
             hint = None  # the incumbent costs more than the cap

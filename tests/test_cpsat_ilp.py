@@ -342,7 +342,7 @@ def test_whole_call_returns_within_limit_when_it_cannot_prove(name):
 
 
 def _hint_is_feasible(inst: Instance, cost: CostModel, sched: Schedule,
-                      lb: float) -> None:
+                      lb: float, potential: bool = False) -> None:
     """Build both backends' rows for the strict frame of ``cost(sched)``
     (cap = its cost, so the schedule is inside) and check that the
     schedule's full variable assignment satisfies every row: the cuts
@@ -357,7 +357,9 @@ def _hint_is_feasible(inst: Instance, cost: CostModel, sched: Schedule,
     lbc = timeexp.chain_matching(inst, cost)
     cells = timeexp.proven_region(inst, cost, c, lbc)
     H = timeexp.proven_horizon(cost, c) + 2  # so the hint ends in nops
-    tm = timeexp.TimeModel(inst, tuple(cells), H, weights, scale)
+    pot = timeexp.root_potential(inst, cost, None) if potential else None
+    assert pot is not None or not potential
+    tm = timeexp.TimeModel(inst, tuple(cells), H, weights, scale, pot)
     traj = tm.trajectory(sched)
     assert traj is not None
     cap = round(c * scale)
@@ -404,4 +406,53 @@ def test_model_rows_hold_along_optimal_schedules(cost):
         for lb in (min(best_lower_bound(inst, cost=cost), res.cost),
                    res.cost):
             _hint_is_feasible(inst, cost, sched, lb)
+        _hint_is_feasible(inst, cost, sched, lb, potential=True)
         done += 1
+
+
+@pytest.mark.parametrize("cost", [CostModel.unit(), CostModel(1, 2, 1, 1),
+                                  CostModel(0.5, 1.5, 2, 1)])
+def test_flow_potential_row_holds_along_optimal_schedules(cost):
+    """The flow potential as written into the models (integer rounding,
+    linearised carry and cut premises at their least values) never
+    exceeds ``unit`` times the cost still to pay at any state of an
+    optimal schedule, and at the start it is the root LP value up to the
+    rounding (so the row is not vacuous)."""
+    from lower_bounds.flow_lp import POTENTIAL_TOL
+    from solvers.formulation import POTENTIAL_UNIT
+
+    rng = random.Random(515)
+    checked = with_cuts = 0
+    for trial in range(60):
+        inst = random_instance(3 + trial % 4, rng)
+        if inst.start == inst.target:
+            continue
+        res = solve(inst, "astar", cost=cost)
+        assert res.status == Status.OPTIMAL
+        sched = res.schedule
+        pot = timeexp.root_potential(inst, cost, None)
+        assert pot is not None
+        cells = set(timeexp._cells_of(inst, sched)) | inst.start | inst.target
+        weights, scale = timeexp.integer_weights(cost)
+        tm = timeexp.TimeModel(inst, tuple(cells), len(sched.operations) + 1,
+                               weights, scale, pot)
+        prow = tm.potential_row(POTENTIAL_UNIT)
+        traj = tm.trajectory(sched)
+        z = tm.cumulative_cost(traj)
+        H = tm.horizon
+        with_cuts += bool(prow.cuts)
+        for t, (tiles, rob, car) in enumerate(traj.states):
+            lhs = (prow.const + sum(prow.tile[i] for i in tiles)
+                   + prow.robot[rob] + (prow.carry[rob] if car else 0))
+            for w, side, m, m_target, blocked in prow.cuts:
+                if (rob in side and (m in tiles) != m_target
+                        and not any(i in tiles for i in blocked)):
+                    lhs += w
+            assert lhs <= prow.unit * (z[H] - z[t]), (inst.name, t)
+            checked += 1
+            if t == 0:
+                slack = (len(tiles) + 2 + len(prow.cuts)) / prow.unit
+                root = pot.root * scale
+                assert lhs / prow.unit >= root - POTENTIAL_TOL * scale \
+                    - slack * scale - 1e-6, (lhs, root)
+    assert checked > 500 and with_cuts > 5
