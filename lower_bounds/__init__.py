@@ -23,8 +23,10 @@ from instances.cost import CostModel
 from instances.instance import Instance
 from lower_bounds.flow_lp import (
     FlowPotential,
+    PotentialSet,
     flow_lp_bound,
     flow_lp_potential,
+    flow_lp_potentials,
 )
 from lower_bounds.marginal import marginal_bound
 from lower_bounds.matching import (
@@ -102,9 +104,10 @@ def best_lower_bound(instance: Instance, state: State | None = None,
 
 
 __all__ = [
-    "BOUNDS", "FlowPotential", "State", "TSPBaseline", "all_bounds",
-    "best_lower_bound", "carried_cost", "closure", "count_bound",
-    "count_far_bound", "flow_lp_bound", "flow_lp_potential",
+    "BOUNDS", "FlowPotential", "PotentialSet", "State", "TSPBaseline",
+    "all_bounds", "best_lower_bound", "carried_cost", "closure",
+    "count_bound", "count_far_bound", "flow_lp_bound", "flow_lp_potential",
+    "flow_lp_potentials",
     "l1_alpha", "l1_matching_bound", "marginal_bound", "moment_bound",
     "potential_bound",
     "trip_cost", "trip_matching_bound", "tsp_nbhd_bound", "tsp_paper",

@@ -293,6 +293,43 @@ def flow_lp_potential(instance: Instance, state: State | None = None,
         float(sol.value))
 
 
+@dataclass(frozen=True)
+class PotentialSet:
+    """The maximum of several :class:`FlowPotential` (the flow LPs of
+    several states, e.g. along a known schedule): a lower bound on the
+    cost-to-go of every state, since each member is one (its docstring).
+    Each member is tight near the state it was solved for, so the set is
+    tight near all of them. ``root`` is the first member's LP value."""
+
+    members: tuple[FlowPotential, ...]
+
+    @property
+    def root(self) -> float:
+        return self.members[0].root
+
+    def value(self, tiles, robot, carrying: bool = False) -> float:
+        return max(p.value(tiles, robot, carrying) for p in self.members)
+
+
+def flow_lp_potentials(instance: Instance, states, cost: CostModel | None
+                       = None, time_limit: float = TIME_LIMIT,
+                       first: FlowPotential | None = None
+                       ) -> PotentialSet | None:
+    """A :class:`PotentialSet` of ``first`` (if given) and the flow-LP
+    potentials of ``states`` (solved in order within ``time_limit`` in
+    all; declined or unsolved ones are left out); ``None`` if empty."""
+    members = [] if first is None else [first]
+    end = time.perf_counter() + time_limit
+    for st in states:
+        left = end - time.perf_counter()
+        if left <= 0:
+            break
+        p = flow_lp_potential(instance, st, cost, time_limit=left)
+        if p is not None:
+            members.append(p)
+    return PotentialSet(tuple(members)) if members else None
+
+
 @dataclass
 class _Solved:
     """One solved LP: its value, the region and, per row, the duals of

@@ -846,6 +846,39 @@ def _root_potential(instance: Instance, cost: CostModel,
         return None
 
 
+def _path_potentials(instance: Instance, cost: CostModel, root: Any,
+                     sched: Schedule, count: int,
+                     time_limit: float | None) -> Any:
+    """``root`` and the flow-LP potentials of ``count`` states spread
+    evenly over ``sched``'s states between trips (after each drop, the
+    goal excluded), as a :class:`lower_bounds.flow_lp.PotentialSet`."""
+    try:
+        from lower_bounds.flow_lp import TIME_LIMIT, flow_lp_potentials
+        from lower_bounds.state import State
+    except ImportError:
+        return root
+    tiles, r, states = set(instance.start), instance.robot, []
+    for op in sched.operations:
+        if op.kind == MOVE:
+            r = op.cell
+        elif op.kind == PICKUP:
+            tiles.discard(op.cell)
+        else:
+            tiles.add(op.cell)
+            states.append(State(frozenset(tiles), r, False))
+    states = states[:-1]
+    if not states:
+        return root
+    step = len(states) / count
+    picks = sorted({int(k * step + step / 2) for k in range(count)})
+    picks = [states[min(k, len(states) - 1)] for k in picks]
+    lim = TIME_LIMIT if time_limit is None else time_limit
+    try:
+        return flow_lp_potentials(instance, picks, cost, lim, first=root)
+    except Exception:  # a broken bound must not stop A*
+        return root
+
+
 #: ``root_bounds`` defaults on from this many tiles (``bench_astar``
 #: frontier: n <= 6 proved in at most 0.3 s CPU, 1.4 s at n = 4).
 ROOT_BOUNDS_MIN_N = 7
@@ -872,6 +905,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
           warm_lns: float = 0.5,
           moment: bool = True, engine: str = "auto",
           lp_potential: bool | None = None,
+          path_potentials: int = 0, path_share: float = 0.1,
           **params: Any) -> Result:
     """Exact (``weight = 1``) or bounded-suboptimal A* scheduler.
 
@@ -951,6 +985,20 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
         (shared with the ``flow_lp`` root bound, within ``root_share`` of
         the time limit; alone, a tenth) and about a microsecond per
         state. ``meta["potential"]`` says whether it ran.
+    path_potentials, path_share : int, float
+        With the potential and an incumbent schedule after the warm start:
+        also solve the flow LPs of up to ``path_potentials`` states spread
+        evenly over the incumbent's states between trips (at most
+        ``path_share`` of the time limit) and take the maximum of all the
+        potentials (:class:`lower_bounds.flow_lp.PotentialSet`; each one
+        is valid for every state, and tight near its own state, so the
+        set is tight along a near-optimal path). Default ``0`` (the root
+        potential only): at n = 11 (8 instances, 60 s CPU) six potentials
+        proved no more instances and ended with lower bounds on 4 of the 6
+        timed-out ones (the LPs' time and the k-fold potential per state
+        cost more search than the higher h saves), although at n = 7 they
+        cut the Python engine's expansions by 1–67 %.
+        ``meta["potentials"]`` counts them.
 
     Returns
     -------
@@ -1045,6 +1093,11 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
             if pcost < seed_cost:
                 seed_sched, seed_cost = psched, pcost
                 seed_src += " + lns windows"
+    if (potential is not None and not wproved and path_potentials > 0
+            and seed_sched is not None):
+        potential = _path_potentials(
+            instance, cost, potential, seed_sched, path_potentials,
+            None if time_limit is None else path_share * time_limit)
     if wproved:
         # The weighted run exhausted everything below its incumbent (with
         # re-opening): that is a proof as well.
@@ -1067,6 +1120,8 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
             s, "root_bound", 0.0) - _EPS else "heuristic",
         "final_weight": s.w,
         "potential": potential is not None,
+        "potentials": (0 if potential is None
+                       else len(getattr(potential, "members", (0,)))),
         "seed_source": seed_src or None,
         "seed_cost": None if seed_cost == math.inf else seed_cost,
         "warm_cost": warm_cost,

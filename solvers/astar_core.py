@@ -208,29 +208,36 @@ def _pop(hf, hg, hs, hx, n):
 # ------------------------------------------------------------- heuristic
 @njit(cache=True)
 def _potential(row, r, inT, inC, stamp, pot):
-    """The flow-LP potential (:class:`lower_bounds.flow_lp.FlowPotential`)
-    of the tiles ``row`` and robot ``r`` from its universe tables
-    ``pot = (pv, pt, pr, kw, km, kr, kptr, kidx)``: ``pv[0]`` the constant
-    (tolerance included), per cell the tile and robot terms, per cut its
-    weight, premise cell, robot cells and the cells that must be empty."""
-    pv, pt, pr, kw, km, kr, kptr, kidx = pot
-    v = pv[0] + pr[r]
-    for j in range(row.shape[0]):
-        v += pt[row[j]]
-    for k in range(kw.shape[0]):
-        if not kr[k, r]:
-            continue
-        m = km[k]
-        if (inC[m] == stamp) == inT[m]:
-            continue
-        ok = True
-        for q in range(kptr[k], kptr[k + 1]):
-            if inC[kidx[q]] == stamp:
-                ok = False
-                break
-        if ok:
-            v += kw[k]
-    return v
+    """The flow-LP potential (the maximum over the members of a
+    :class:`lower_bounds.flow_lp.PotentialSet`, or one
+    :class:`lower_bounds.flow_lp.FlowPotential`) of the tiles ``row`` and
+    robot ``r`` from its universe tables ``pot = (pv, pt, pr, kw, km, kr,
+    kptr, kidx, kpp)``: per member j ``pv[2 + j]`` the constant (tolerance
+    included), ``pt[j]``/``pr[j]`` the tile and robot terms per cell, its
+    cuts ``kpp[j]..kpp[j+1]`` (weight, premise cell, robot cells, and via
+    ``kptr`` the cells that must be empty)."""
+    pv, pt, pr, kw, km, kr, kptr, kidx, kpp = pot
+    best = -np.inf
+    for j in range(pt.shape[0]):
+        v = pv[2 + j] + pr[j, r]
+        for i in range(row.shape[0]):
+            v += pt[j, row[i]]
+        for k in range(kpp[j], kpp[j + 1]):
+            if not kr[k, r]:
+                continue
+            m = km[k]
+            if (inC[m] == stamp) == inT[m]:
+                continue
+            ok = True
+            for q in range(kptr[k], kptr[k + 1]):
+                if inC[kidx[q]] == stamp:
+                    ok = False
+                    break
+            if ok:
+                v += kw[k]
+        if v > best:
+            best = v
+    return best
 
 
 @njit(cache=True)
@@ -712,40 +719,45 @@ def _lvec(d: np.ndarray, pd: float, ml: float) -> np.ndarray:
 
 def _pot_tables(pot: Any, cells: list[Cell], index: dict[Cell, int],
                 inT: np.ndarray) -> tuple:
-    """:func:`_potential`'s tables of a FlowPotential over the cell
-    universe (all zero and switched off for ``None``). A cut whose premise
-    cell lies outside the universe never holds (no tile reaches it and it
-    is not a target) and is left out."""
+    """:func:`_potential`'s tables of a FlowPotential or PotentialSet over
+    the cell universe (one all-zero member, switched off, for ``None``).
+    A cut whose premise cell lies outside the universe never holds (no
+    tile reaches it and it is not a target) and is left out."""
     ncell = len(cells)
-    pv = np.zeros(2)
-    pt = np.zeros(ncell)
-    pr = np.zeros(ncell)
-    if pot is None:
-        return (pv, pt, pr, np.zeros(0), np.zeros(0, np.int64),
-                np.zeros((0, ncell), np.bool_), np.zeros(1, np.int64),
-                np.zeros(0, np.int64))
-    reg = np.array([pot.index(c) for c in cells], dtype=np.int64)
-    pv[0] = pot.const - POTENTIAL_TOL
-    pv[1] = 1.0
-    pt[:] = pot.tile[reg]
-    pr[:] = pot.robot[reg]
-    kw, km, kr, kidx, kptr = [], [], [], [], [0]
-    for k in range(len(pot.cut_w)):
-        m = index.get(pot.cut_m[k])
-        if m is None:
-            continue
-        split = np.zeros(pot.w * pot.h, dtype=bool)
-        split[pot.cut_split[k]] = True
-        kw.append(pot.cut_w[k])
-        km.append(m)
-        kr.append(pot.cut_robot[k][reg])
-        kidx.extend(np.nonzero(split[reg])[0].tolist())
-        kptr.append(len(kidx))
+    members = ([] if pot is None
+               else list(getattr(pot, "members", None) or [pot]))
+    K = max(len(members), 1)
+    pv = np.zeros(2 + K)
+    pt = np.zeros((K, ncell))
+    pr = np.zeros((K, ncell))
+    kw, km, kr, kidx, kptr, kpp = [], [], [], [], [0], [0]
+    for j, p in enumerate(members):
+        reg = np.array([p.index(c) for c in cells], dtype=np.int64)
+        pv[1] = 1.0
+        pv[2 + j] = p.const - POTENTIAL_TOL
+        pt[j] = p.tile[reg]
+        pr[j] = p.robot[reg]
+        for k in range(len(p.cut_w)):
+            m = index.get(p.cut_m[k])
+            if m is None:
+                continue
+            split = np.zeros(p.w * p.h, dtype=bool)
+            split[p.cut_split[k]] = True
+            kw.append(p.cut_w[k])
+            km.append(m)
+            kr.append(p.cut_robot[k][reg])
+            kidx.extend(np.nonzero(split[reg])[0].tolist())
+            kptr.append(len(kidx))
+        kpp.append(len(kw))
+    if not members:
+        kpp.append(0)
+    pv[0] = len(members)
     return (pv, pt, pr, np.asarray(kw, dtype=np.float64),
             np.asarray(km, dtype=np.int64),
             np.asarray(kr, dtype=np.bool_).reshape(len(kw), ncell),
             np.asarray(kptr, dtype=np.int64),
-            np.asarray(kidx, dtype=np.int64))
+            np.asarray(kidx, dtype=np.int64),
+            np.asarray(kpp, dtype=np.int64))
 
 
 def region_cells(instance: Instance, cost: CostModel, slack: float,

@@ -228,3 +228,68 @@ def test_compiled_potential_equals_flow_potential_value() -> None:
             assert got == pytest.approx(pot.value(tiles, robot), abs=1e-9)
             checked += 1
     assert checked >= 200 and with_cuts >= 3, (checked, with_cuts)
+
+
+def test_compiled_potential_set_equals_its_maximum() -> None:
+    """For a :class:`PotentialSet` (LPs of the start and of random
+    states) the compiled kernel returns the maximum of the members'
+    values, and it exceeds the first member's somewhere (so the other
+    members are read, not ignored)."""
+    import numpy as np
+
+    from lower_bounds.flow_lp import flow_lp_potential, flow_lp_potentials
+    from lower_bounds.state import State
+
+    rng = random.Random(11)
+    checked = above = 0
+    for inst in _instances(40, 5, 7, 700):
+        pts = inst.start | inst.target
+        xs = [p[0] for p in pts]
+        ys = [p[1] for p in pts]
+        cells = [(x, y) for x in range(min(xs) - 2, max(xs) + 3)
+                 for y in range(min(ys) - 2, max(ys) + 3)]
+        states = []
+        for _ in range(2):
+            tiles = frozenset(rng.sample(sorted(pts), inst.n))
+            states.append(State(tiles, rng.choice(sorted(tiles)), False))
+        first = flow_lp_potential(inst)
+        pset = flow_lp_potentials(inst, states, first=first)
+        if pset is None or len(pset.members) < 2 or first is None:
+            continue
+        index = {c: i for i, c in enumerate(cells)}
+        inT = np.array([c in inst.target for c in cells])
+        tabs = astar_core._pot_tables(pset, cells, index, inT)
+        for k in range(12):
+            if k < 2:
+                tiles, robot = states[k].tiles, states[k].robot
+            else:
+                tiles = frozenset(rng.sample(cells, inst.n))
+                robot = rng.choice(sorted(tiles))
+            row = np.array(sorted(index[c] for c in tiles), dtype=np.int32)
+            inC = np.zeros(len(cells), dtype=np.int64)
+            inC[row] = 1
+            got = astar_core._potential(row, index[robot], inT, inC, 1, tabs)
+            want = max(p.value(tiles, robot) for p in pset.members)
+            assert got == pytest.approx(want, abs=1e-9)
+            assert want == pytest.approx(pset.value(tiles, robot))
+            above += want > first.value(tiles, robot) + 1e-6
+            checked += 1
+    assert checked >= 150 and above >= 10, (checked, above)
+
+
+@pytest.mark.parametrize("cost", [CostModel.unit(),
+                                  CostModel.expensive_pickup(3)],
+                         ids=["unit", "pickup3"])
+def test_path_potentials_keep_optimality(cost: CostModel) -> None:
+    """With the potentials of the incumbent's states in h
+    (``path_potentials``, forced on for these small instances, no warm
+    proof) both engines still return the brute-force optimum."""
+    ran = 0
+    for inst in _instances(12, 4, 6, 800):
+        _both(inst, cost, lp_potential=True, path_potentials=4, warm=0)
+        if inst.start != inst.target:
+            res = solve(inst, "astar", cost=cost, engine="compiled",
+                        lp_potential=True, path_potentials=4, warm=0,
+                        time_limit=60)
+            ran += res.meta["potentials"] > 1
+    assert ran >= 5, ran

@@ -613,6 +613,41 @@ def test_flow_lp_potential_below_cost_to_go_everywhere():
     assert above_moment >= 5
 
 
+def test_potential_set_below_cost_to_go_everywhere():
+    """The maximum of the potentials of the start and of states along
+    an optimal path (``flow_lp_potentials``, as A*'s ``path_potentials``
+    builds it) stays ≤ the brute cost-to-go at those and at random
+    states, unit and weighted, and is at least every member."""
+    from lower_bounds.flow_lp import flow_lp_potential, flow_lp_potentials
+
+    rng = random.Random(43)
+    checks = raised = 0
+    costs = [None, *WEIGHTED.values()]
+    for k, inst in enumerate(sample(120, 43, 3, 5)):
+        cost = costs[k % len(costs)]
+        table = brute.CostToGo(inst, cost=cost, extra=2)
+        path = table.path()
+        if len(path) < 4:
+            continue
+        mids = [st for st in path[1:-1] if not st.carrying][::2]
+        pset = flow_lp_potentials(inst, mids, cost,
+                                  first=flow_lp_potential(inst, cost=cost))
+        if pset is None:
+            continue
+        states = [*path[:-1], *(st for st, _ in table.sample(rng, 6))]
+        for st in states:
+            ctg = table.get(st)
+            if ctg is None:
+                continue
+            v = pset.value(st.tiles, st.robot, st.carrying)
+            assert v <= ctg + EPS, (v, ctg, inst.to_dict(), st)
+            first = pset.members[0].value(st.tiles, st.robot, st.carrying)
+            assert v >= first - EPS
+            raised += v > first + 1e-6
+            checks += 1
+    assert checks > 400 and raised > 20, (checks, raised)
+
+
 def test_time_limit_skips_only_the_expensive_bounds():
     """all_bounds(time_limit=0) leaves out flow_lp and marginal and keeps
     every other bound at its value."""
