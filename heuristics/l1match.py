@@ -336,6 +336,86 @@ def _row_min(xi: float, yi: float, cx: np.ndarray, cy: np.ndarray,
 
 
 @njit(cache=True)
+def _quad_min(tx: np.ndarray, ty: np.ndarray, tv: np.ndarray, lo: int,
+              hi: int, out: np.ndarray, b: int) -> None:
+    """``out[s, b] = min (±tx ± ty − tv)`` over ``lo ≤ t < hi`` for the
+    sign pairs ``s = ++, +−, −+, −−`` (``+inf`` when empty; retired
+    columns, ``tv = −inf``, count as absent)."""
+    a0 = np.inf
+    a1 = np.inf
+    a2 = np.inf
+    a3 = np.inf
+    for t in range(lo, hi):
+        x = tx[t]
+        y = ty[t]
+        w = tv[t]
+        if w == -np.inf:
+            continue
+        if x + y - w < a0:
+            a0 = x + y - w
+        if x - y - w < a1:
+            a1 = x - y - w
+        if y - x - w < a2:
+            a2 = y - x - w
+        if -x - y - w < a3:
+            a3 = -x - y - w
+    out[0, b] = a0
+    out[1, b] = a1
+    out[2, b] = a2
+    out[3, b] = a3
+
+
+@njit(cache=True)
+def _bheap_less(hp: np.ndarray, i: int, j: int) -> bool:
+    return hp[i, 0] < hp[j, 0] or (hp[i, 0] == hp[j, 0]
+                                   and hp[i, 1] < hp[j, 1])
+
+
+@njit(cache=True)
+def _bheap_push(hp: np.ndarray, hn: int, k1: float, k2: int, b: int
+                ) -> tuple[np.ndarray, int]:
+    """Push ``(k1, k2, b)`` onto the binary heap ``hp[:hn]`` (ordered by
+    ``(k1, k2)``, grown when full); returns the heap and its size."""
+    if hn == hp.shape[0]:
+        grown = np.empty((2 * hn, 3))
+        grown[:hn] = hp
+        hp = grown
+    hp[hn, 0] = k1
+    hp[hn, 1] = k2
+    hp[hn, 2] = b
+    i = hn
+    while i > 0:
+        q = (i - 1) >> 1
+        if not _bheap_less(hp, i, q):
+            break
+        for c in range(3):
+            hp[i, c], hp[q, c] = hp[q, c], hp[i, c]
+        i = q
+    return hp, hn + 1
+
+
+@njit(cache=True)
+def _bheap_pop(hp: np.ndarray, hn: int) -> int:
+    """Remove the top of the heap ``hp[:hn]``; returns the new size."""
+    hn -= 1
+    for c in range(3):
+        hp[0, c] = hp[hn, c]
+    i = 0
+    while True:
+        q = 2 * i + 1
+        if q >= hn:
+            break
+        if q + 1 < hn and _bheap_less(hp, q + 1, q):
+            q += 1
+        if not _bheap_less(hp, q, i):
+            break
+        for c in range(3):
+            hp[i, c], hp[q, c] = hp[q, c], hp[i, c]
+        i = q
+    return hn
+
+
+@njit(cache=True)
 def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
                 cy: np.ndarray, u: np.ndarray, v: np.ndarray,
                 col4row: np.ndarray, row4col: np.ndarray,
@@ -349,15 +429,26 @@ def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
     every column for every row.
 
     The columns are grouped in spatial blocks (``bcols[bptr[b]:bptr[b +
-    1]]``, ascending; ``bbox[b] = x0, x1, y0, y1``). A row's tentative
-    distances to a block's columns are at least ``base + d(row, box) −
-    max v``; a block is relaxed only if that bound is below ``UB``, the
-    free column's tentative distance (the path's final length is at most
-    ``UB``). Skipped values are ≥ the final length, so every column
-    nearer than the free one gets its exact distance and the columns are
-    chosen in the same order as by a full scan; the free column's own
-    value is exact (blocks holding a free column are always relaxed).
-    Each block keeps its minimum and first position at the minimum.
+    1]]``, ascending; ``bbox[b] = x0, x1, y0, y1``). A row's new values
+    ``r = base + c[i,t] − v[t]`` (``base = min_val − u[i]``) on a block's
+    unscanned columns are at least (i) ``base + d(row, box) − max v``,
+    (ii) ``base + max_s (min_t (s_x·x_t + s_y·y_t − v_t) − s_x·x_i −
+    s_y·y_i)`` over the four sign pairs ``s`` (``|a| ≥ ±a``; exact when
+    the row is diagonal to the block; the minima are kept per block,
+    :func:`_quad_min`) and (iii) ``min_val`` (reduced costs are ≥ 0).
+    The block is skipped when that bound ``lb`` is not below ``bmax``, an
+    upper bound on the values of its unscanned columns (no value would
+    drop: the skip changes nothing), or not below ``UB``, the free
+    column's tentative distance, unless the block holds a free column:
+    the path's final length is at most ``UB``, so every column nearer
+    than the free one gets its exact distance and the columns are chosen
+    in the same order as by a full scan, and the free columns' values
+    are exact. Once ``bmax ≤ min_val`` a block can never change again in
+    this search and leaves the list of blocks scanned per row.
+    Each block keeps its minimum and first position at the minimum; the
+    least of them (minimum, then column index: the full scan's first
+    minimal column) comes from a lazy heap of the blocks' entries, an
+    entry used only while it is the block's current one.
     ``spc``, ``path`` (length m) receive the scanned columns' values.
     Returns the number of rows scanned, 0 when no column is reachable."""
     nb = bptr.shape[0] - 1
@@ -381,6 +472,7 @@ def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
     tpath = np.full(n, -1, dtype=np.int64)
     vmax = np.full(nb, -np.inf)
     bmin = np.full(nb, np.inf)
+    bmax = np.full(nb, np.inf)  # ≥ every unscanned column's value
     barg = np.full(nb, -1, dtype=np.int64)
     nfree = 0
     for t in range(n):
@@ -404,14 +496,31 @@ def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
     tblk = np.empty(n, dtype=np.int64)
     bleft = np.empty(nb, dtype=np.int64)  # live columns not scanned
     keep = np.zeros(nb, dtype=np.bool_)  # blocks with a free column
+    # qmin[s, b] = min over the block's unscanned columns of
+    # ±x ± y − v (signs s = ++, +−, −+, −−)
+    qmin = np.full((4, nb), np.inf)
+    bx0 = bbox[:, 0].copy()
+    bx1 = bbox[:, 1].copy()
+    by0 = bbox[:, 2].copy()
+    by1 = bbox[:, 3].copy()
+    act = np.empty(nb, dtype=np.int64)  # blocks a row may still improve
+    nact = 0
     for b in range(nb):
         bleft[b] = lp[b + 1] - lp[b]
         for t in range(lp[b], lp[b + 1]):
             tblk[t] = b
             if tv[t] > vmax[b]:
                 vmax[b] = tv[t]
+        _quad_min(tx, ty, tv, lp[b], lp[b + 1], qmin, b)
+        if bleft[b] > 0:
+            act[nact] = b
+            nact += 1
     for a in range(nfree):
         keep[tblk[fpos[a]]] = True
+    # the blocks by (minimum, column index at the minimum): a lazy heap
+    # of (bmin, column, block) rows, an entry current while it matches
+    hp = np.empty((64, 3))
+    hn = 0
     sr = np.empty(n + 1, dtype=np.int64)
     sc = np.empty(n, dtype=np.int64)
     nsr = 0
@@ -426,18 +535,41 @@ def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
         base = min_val - u[i]
         xi = rx[i]
         yi = ry[i]
-        for b in range(nb):
-            if bleft[b] == 0:
+        e = 0
+        while e < nact:
+            b = act[e]
+            if bleft[b] == 0 or not min_val < bmax[b]:
+                # no column of b can improve again (values ≥ min_val)
+                nact -= 1
+                act[e] = act[nact]
                 continue
-            dx = bbox[b, 0] - xi
-            if xi - bbox[b, 1] > dx:
-                dx = xi - bbox[b, 1]
-            dy = bbox[b, 2] - yi
-            if yi - bbox[b, 3] > dy:
-                dy = yi - bbox[b, 3]
-            lb = base + (max(dx, 0.0) + max(dy, 0.0)) - vmax[b]
+            e += 1
+            lb = qmin[0, b] - xi - yi
+            if qmin[1, b] + yi - xi > lb:
+                lb = qmin[1, b] + yi - xi
+            if qmin[2, b] + xi - yi > lb:
+                lb = qmin[2, b] + xi - yi
+            if qmin[3, b] + xi + yi > lb:
+                lb = qmin[3, b] + xi + yi
+            lb += base
+            dx = bx0[b] - xi
+            if xi - bx1[b] > dx:
+                dx = xi - bx1[b]
+            dy = by0[b] - yi
+            if yi - by1[b] > dy:
+                dy = yi - by1[b]
+            lbb = base + (max(dx, 0.0) + max(dy, 0.0)) - vmax[b]
+            if lbb > lb:
+                lb = lbb
+            if min_val > lb:
+                lb = min_val
+            if not lb < bmax[b]:
+                continue  # no column of the block improves
             if not lb < ub and not keep[b]:
                 continue
+            hi = -np.inf
+            m0 = bmin[b]
+            a0 = barg[b]
             for t in range(lp[b], lp[b + 1]):
                 r = base + (abs(xi - tx[t]) + abs(yi - ty[t])) - tv[t]
                 if r < tspc[t]:
@@ -446,24 +578,30 @@ def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
                     if r < bmin[b] or (r == bmin[b] and t < barg[b]):
                         bmin[b] = r
                         barg[b] = t
+                if tspc[t] > hi and tv[t] > -np.inf:
+                    hi = tspc[t]
+            bmax[b] = hi
+            if bmin[b] != m0 or barg[b] != a0:
+                hp, hn = _bheap_push(hp, hn, bmin[b], tid[barg[b]], b)
         for a in range(nfree):
             if tspc[fpos[a]] < ub:
                 ub = tspc[fpos[a]]
-        best = np.inf
-        for b in range(nb):
-            if bmin[b] < best:
-                best = bmin[b]
-        if best == np.inf:
+        while hn > 0:  # drop entries that are no longer current
+            b = int(hp[0, 2])
+            if (barg[b] >= 0 and hp[0, 0] == bmin[b]
+                    and hp[0, 1] == tid[barg[b]]):
+                break
+            hn = _bheap_pop(hp, hn)
+        if hn == 0:
             return 0
+        best = hp[0, 0]
         p = -1
         for a in range(nfree):
             if tspc[fpos[a]] == best:
                 p = fpos[a]
                 break
         if p < 0:
-            for b in range(nb):
-                if bmin[b] == best and (p < 0 or tid[barg[b]] < tid[p]):
-                    p = barg[b]
+            p = barg[int(hp[0, 2])]
         min_val = best
         j = tid[p]
         spc[j] = best
@@ -480,6 +618,9 @@ def _augment_l1(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
             if tspc[t] < bmin[b]:
                 bmin[b] = tspc[t]
                 barg[b] = t
+        if barg[b] >= 0:
+            hp, hn = _bheap_push(hp, hn, bmin[b], tid[barg[b]], b)
+        _quad_min(tx, ty, tv, lp[b], lp[b + 1], qmin, b)
         if row4col[j] < 0:
             sink = j
         else:

@@ -149,3 +149,57 @@ def test_mwpm_on_the_flow_matching_is_verified():
         assert res.status in (Status.FEASIBLE, Status.OPTIMAL), res.meta
         feasible += res.meta.get("fallback") is None
     assert feasible > 10
+
+
+
+def test_augmenting_paths_equal_the_dense_kernel_in_mwpm_runs():
+    """As above on MWPMexpand's own updates, where the L1 duals leave long
+    chains of zero reduced cost (ties everywhere): Boxy and Snakey runs
+    with ``sparse_above=0`` whose L1 matching starts from the dense
+    class's state and is compared with it after every update. The block
+    skips (a block's bounds against the free column's value, its largest
+    unscanned value and the current distance) must change nothing."""
+    import heuristics.mwpm as mwpm_module
+    from instances.cost import CostModel
+    from instances.generators import boxy_family, snakey_family
+
+    stats = {"updates": 0, "long": 0}
+
+    class Lockstep(L1Assignment):
+        def __init__(self, rows, cols):
+            super().__init__(rows, cols)
+            self.d = IncrementalAssignment(l1(rows, cols))
+            self.cols = cols
+            for x in ("col4row", "row4col", "u", "v"):
+                getattr(self, x)[:] = getattr(self.d, x)
+
+        def _check(self, before):
+            for x in ("col4row", "row4col", "u", "v"):
+                assert np.array_equal(getattr(self, x), getattr(self.d, x))
+            stats["updates"] += 1
+            stats["long"] += self.rows_scanned - before > 10
+
+        def replace_row(self, i, cell):
+            before = self.rows_scanned
+            super().replace_row(i, cell)
+            self.d.replace_row(i, l1(np.array([cell]), self.cols)[0])
+            self._check(before)
+
+        def delete(self, i, j):
+            before = self.rows_scanned
+            super().delete(i, j)
+            self.d.delete(i, j)
+            self._check(before)
+
+    old = mwpm_module.L1Assignment
+    mwpm_module.L1Assignment = Lockstep
+    try:
+        for fam, n, seed in ((snakey_family, 600, 0), (boxy_family, 300, 0),
+                             (boxy_family, 600, 1), (snakey_family, 400, 2)):
+            inst = fam(seed, tiles=n, case="horizontal")
+            res = mwpm_module.mwpm(inst, cost=CostModel.unit(),
+                                   sparse_above=0)
+            assert res.meta["matching"] == "l1_flow"
+    finally:
+        mwpm_module.L1Assignment = old
+    assert stats["updates"] > 1000 and stats["long"] > 50, stats
