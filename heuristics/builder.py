@@ -180,6 +180,13 @@ class Builder:
             ops.append(op if op is not None else move_op(c))
         self.robot = cells[-1]
 
+    def emit_moves(self, ops: list[Op]) -> None:
+        """:meth:`emit_walk` for ``move`` operations made already
+        (:meth:`heuristics.grid_kernels.Occupancy.walk_ops`)."""
+        if ops:
+            self.ops.extend(ops)
+            self.robot = (ops[-1].x, ops[-1].y)
+
     # ------------------------------------------------------------ walks
     def walk_path(self, path: list[Cell]) -> None:
         for c in path[1:]:

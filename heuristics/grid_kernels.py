@@ -17,8 +17,10 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from heuristics.builder import move_op
 from instances.geometry import Cell
 from instances.jit import njit
+from instances.schedule import Op
 
 
 @njit(cache=True)
@@ -113,15 +115,163 @@ def _carry_astar(occ: np.ndarray, tx: int, ty: int, gx: int, gy: int,
 
 
 @njit(cache=True)
-def _walk_astar(occ: np.ndarray, rx: int, ry: int, cx: int, cy: int,
-                best: np.ndarray, parent: np.ndarray, touched: np.ndarray,
+def _walk_astar(occ2: np.ndarray, rx: int, ry: int, cx: int, cy: int,
+                best2: np.ndarray, parent2: np.ndarray, touched: np.ndarray,
                 off: int = 1) -> np.ndarray:
     """:func:`heuristics.local.walk_next_to`'s A* (same keys, same order,
     hence the same walk) from (rx, ry) to a tile next to (cx, cy) (to
     (cx, cy) itself with ``off = 0``): the cells after the start, encoded
     ``x·H + y``; ``[-1]`` when there is no walk. Heuristic
     ``max(d(·, c) − off, 0)``. ``best`` (all −1), ``parent`` and
-    ``touched`` are scratch."""
+    ``touched`` are scratch (``occ``, ``best``, ``parent`` C-contiguous).
+
+    The queue pops in exactly the order of the reference's heap of
+    ``(f, −g, x, y)`` tuples (:func:`_walk_astar_heapq`; stale entries
+    included), with integer keys ``(G − g)·2^S + x·H + y`` (``G`` > every
+    ``g``, ``2^S`` > W·H) whose order is that of ``(−g, x, y)``:
+    - the heuristic is consistent and changes by at most 1 per step, so
+      a node expanded at level ``f`` pushes its neighbours at ``f``,
+      ``f + 1`` or ``f + 2`` and nothing is ever below the level being
+      expanded: the levels are taken in increasing order, the entries of
+      the next two levels kept unsorted and sorted when their level
+      starts;
+    - an entry pushed at the current level has ``g`` one more than the
+      entry just popped, which had the largest ``g`` left in the level,
+      so it is less than every entry left: such entries go on a stack
+      (the cells of one expansion in decreasing index order, so that the
+      top is the least), and the next entry is the lesser of the stack's
+      top and the sorted level's head.
+    Keys are distinct (a cell is pushed again only with a smaller ``g``),
+    so the pop sequence is the reference's."""
+    W, H = occ2.shape
+    occ = occ2.ravel()
+    best = best2.ravel()
+    parent = parent2.ravel()
+    WH = W * H
+    S = 1
+    while (1 << S) <= WH:
+        S += 1
+    mask = (1 << S) - 1
+    G = WH + 1
+    nt = 0
+    s0 = rx * H + ry
+    best[s0] = 0
+    parent[s0] = -1
+    touched[nt] = s0
+    nt += 1
+    hr = abs(rx - cx) + abs(ry - cy) - off
+    level = hr if hr > 0 else 0
+    arr = np.empty(1024, dtype=np.int64)  # the level's entries, sorted
+    arr[0] = (G << S) | s0
+    head = 0
+    na = 1
+    st = np.empty(1024, dtype=np.int64)  # pushed at the level; top least
+    ns = 0
+    f1 = np.empty(1024, dtype=np.int64)  # level + 1, unsorted
+    n1 = 0
+    f2 = np.empty(1024, dtype=np.int64)  # level + 2, unsorted
+    n2 = 0
+    end = -1
+    dxs = (1, 0, 0, -1)  # neighbours in decreasing index: +x, +y, −y, −x
+    dys = (0, 1, -1, 0)
+    while True:
+        if ns == 0 and head == na:
+            if n1 == 0 and n2 == 0:
+                break
+            f1[:n1].sort()
+            spare = arr
+            arr = f1
+            head = 0
+            na = n1
+            f1 = f2
+            n1 = n2
+            f2 = spare
+            n2 = 0
+            level += 1
+            continue
+        if ns > 0 and (head == na or st[ns - 1] < arr[head]):
+            ns -= 1
+            key = st[ns]
+        else:
+            key = arr[head]
+            head += 1
+        v = key & mask
+        g = G - (key >> S)
+        if g > best[v]:
+            continue  # stale
+        x = v // H
+        y = v - x * H
+        if abs(x - cx) + abs(y - cy) == off:
+            end = v
+            break
+        g1 = g + 1
+        kbase = (G - g1) << S
+        for k in range(4):
+            nx = x + dxs[k]
+            ny = y + dys[k]
+            if not (0 <= nx < W and 0 <= ny < H):
+                continue
+            w = nx * H + ny
+            if not occ[w]:
+                continue
+            old = best[w]
+            if old < 0 or g1 < old:
+                if old < 0:
+                    touched[nt] = w
+                    nt += 1
+                best[w] = g1
+                parent[w] = v
+                h = abs(nx - cx) + abs(ny - cy) - off
+                d = g1 + (h if h > 0 else 0) - level
+                if d == 0:
+                    if ns == st.shape[0]:
+                        st = _grown(st)
+                    st[ns] = kbase | w
+                    ns += 1
+                elif d == 1:
+                    if n1 == f1.shape[0]:
+                        f1 = _grown(f1)
+                    f1[n1] = kbase | w
+                    n1 += 1
+                else:
+                    if n2 == f2.shape[0]:
+                        f2 = _grown(f2)
+                    f2[n2] = kbase | w
+                    n2 += 1
+    if end < 0:
+        out = np.full(1, -1, dtype=np.int64)
+    else:
+        k = 0
+        v = end
+        while parent[v] >= 0:
+            k += 1
+            v = parent[v]
+        out = np.empty(k, dtype=np.int64)
+        v = end
+        for i in range(k - 1, -1, -1):
+            out[i] = v
+            v = parent[v]
+    for i in range(nt):
+        best[touched[i]] = -1
+    return out
+
+
+@njit(cache=True)
+def _grown(a: np.ndarray) -> np.ndarray:
+    """``a`` copied into an array twice as long."""
+    b = np.empty(2 * a.shape[0], dtype=a.dtype)
+    b[:a.shape[0]] = a
+    return b
+
+
+@njit(cache=True)
+def _walk_astar_heapq(occ: np.ndarray, rx: int, ry: int, cx: int, cy: int,
+                best: np.ndarray, parent: np.ndarray, touched: np.ndarray,
+                off: int = 1) -> np.ndarray:
+    """The reference for :func:`_walk_astar` (tests): :func:`heuristics.
+    local.walk_next_to`'s A* with a heap of ``(f, −g, x, y)`` tuples (same
+    keys, same order, hence the same walk), the previous kernel; same
+    arguments and result."""
     W, H = occ.shape
     dxs = (1, 0, -1, 0)
     dys = (0, 1, 0, -1)
@@ -339,15 +489,22 @@ def _lockstep(occ: np.ndarray, px: int, py: int, starts: np.ndarray,
 class Occupancy:
     """A tile set as a ``uint8`` array over a box that grows on demand.
 
-    ``version`` counts the changes (:meth:`add`, :meth:`remove`);
-    :meth:`cut_mask` is cached per version.
+    ``box = (x0, y0, x1, y1)`` makes the first box cover those cells as
+    well (a planner that knows where its tiles will go avoids the growth
+    steps, each of which adds a quarter of the box's perimeter as margin
+    on every side). ``version`` counts the changes (:meth:`add`,
+    :meth:`remove`); :meth:`cut_mask` is cached per version.
     """
 
-    def __init__(self, cells: Iterable[Cell], margin: int = 2):
+    def __init__(self, cells: Iterable[Cell], margin: int = 2,
+                 box: tuple[int, int, int, int] | None = None):
         cells = list(cells)
         self.margin = margin
         xs = [c[0] for c in cells] or [0]
         ys = [c[1] for c in cells] or [0]
+        if box is not None:  # cover the cells (x0, y0), (x1, y1) too
+            xs += [box[0], box[2]]
+            ys += [box[1], box[3]]
         self._alloc(min(xs), min(ys), max(xs), max(ys))
         for c in cells:
             self.occ[c[0] - self.x0, c[1] - self.y0] = 1
@@ -369,6 +526,7 @@ class Occupancy:
         self._b1: np.ndarray | None = None
         self._b2: np.ndarray | None = None
         self._cut = None
+        self._ops: np.ndarray | None = None  # move ops by box index
 
     def _fit(self, c: Cell) -> None:
         x, y = c[0] - self.x0, c[1] - self.y0
@@ -469,3 +627,25 @@ class Occupancy:
         xs, ys = np.divmod(out, self.occ.shape[1])
         return list(zip((xs + self.x0).tolist(), (ys + self.y0).tolist(),
                         strict=True))
+
+    def walk_ops(self, r: Cell, c: Cell) -> list[Op] | None:
+        """The ``move`` operations of :meth:`walk` ``(r, c)`` (the shared
+        :func:`heuristics.builder.move_op` objects, kept per box cell so
+        that a walk becomes a list by one indexing step), or None."""
+        self._fit(c)
+        out = _walk_astar(self.occ, r[0] - self.x0, r[1] - self.y0,
+                          c[0] - self.x0, c[1] - self.y0, self.dist,
+                          self.parent, self.queue, 1)
+        if len(out) and out[0] < 0:
+            return None
+        if self._ops is None:
+            self._ops = np.full(self.occ.size, None, dtype=object)
+            self._have = np.zeros(self.occ.size, dtype=bool)
+        grid = self._ops
+        miss = out[~self._have[out]]
+        if miss.size:
+            H = self.occ.shape[1]
+            for v in np.unique(miss).tolist():
+                grid[v] = move_op((v // H + self.x0, v % H + self.y0))
+            self._have[miss] = True
+        return grid[out].tolist()

@@ -488,10 +488,10 @@ def walk_next_to(b: Builder, c: Cell, occ: Occupancy | None = None
     if not goals:
         raise PlanError(f"no tile next to {c}")
     if occ is not None:  # the same A* compiled, on a mirror of b.tiles
-        walk = occ.walk(r, c)
-        if walk is None:
+        ops = occ.walk_ops(r, c)
+        if ops is None:
             raise PlanError(f"no walk from {r} to a tile next to {c}")
-        b.emit_walk(walk)
+        b.emit_moves(ops)
         return
     parent: dict[Cell, Cell | None] = {r: None}
     best = {r: 0}

@@ -235,7 +235,9 @@ def mwpm(instance: Instance, *, cost: CostModel,
     limit = int(m0) if max_transfers is None else max_transfers
     row_of: dict[Cell, int] = {c: i for i, c in enumerate(out_cells)}
     row_cell = np.asarray(out_cells, dtype=np.int64).reshape(-1, 2)
-    occ = Occupancy(b.tiles)  # compiled carry costs, walks and cut tiles
+    # compiled carry costs, walks and cut tiles, over S ∪ T's box (the
+    # box would otherwise grow by doubling margins as tiles reach T)
+    occ = Occupancy(b.tiles, box=box)
     oracle = (RemovableOracle(b.tiles, occ=occ) if removal == "oracle"
               else None)
     col_of: dict[Cell, int] = {c: j for j, c in enumerate(in_cells)}

@@ -136,3 +136,93 @@ def test_carry_len_to_a_tile_cell_equals_reference() -> None:
             limit = rng.choice([None, 0, 2, 5, 20])
             assert occ.carry_len(t, g, limit) == carry_len(tiles, t, g,
                                                            limit)
+
+
+def _walk_cases(rng: random.Random, count: int):
+    """Random shapes (polyominoes and thin snakes, many equal-f ties)
+    with a start tile and a goal cell on or next to the shape."""
+    from instances.generators import boxy, snakey
+
+    for _ in range(count):
+        n = rng.randint(2, 400)
+        gen = rng.choice((random_polyomino, boxy, snakey))
+        tiles = set(gen(n, rng))
+        occ = Occupancy(tiles, margin=rng.randint(0, 2))
+        r = rng.choice(sorted(tiles))
+        c = rng.choice(sorted(tiles | {nb for t in tiles
+                                       for nb in neighbours(t)}))
+        yield occ, r, c
+
+
+def test_bucketed_walk_kernel_equals_the_heapq_kernel() -> None:
+    """The bucketed A* (integer keys, levels) returns the tuple-heap A*'s walk
+    exactly, beside (off = 1) and onto (off = 0) the goal, on polyominoes,
+    Boxy and snake shapes (ties everywhere)."""
+    from heuristics.grid_kernels import _walk_astar, _walk_astar_heapq
+
+    rng = random.Random(15)
+    long_walks = 0
+    for occ, r, c in _walk_cases(rng, 600):
+        occ._fit(c)
+        args = (occ.occ, r[0] - occ.x0, r[1] - occ.y0, c[0] - occ.x0,
+                c[1] - occ.y0)
+        for off in (1, 0):
+            a = _walk_astar(*args, occ.dist, occ.parent, occ.queue, off)
+            b = _walk_astar_heapq(*args, occ.dist, occ.parent, occ.queue,
+                                  off)
+            assert a.tolist() == b.tolist()
+            assert (occ.dist == -1).all()  # scratch left clean
+            long_walks += len(a) > 20
+    assert long_walks > 100
+
+
+def _astar_walk(tiles, r, c, cell_key):
+    """walk_next_to's A* in Python with the tie key ``(f, −g,
+    cell_key(cell))``: ``cell_key = identity`` is the planners' order."""
+    import heapq
+
+    cx, cy = c
+    best = {r: 0}
+    parent = {r: None}
+    heap = [(max(abs(r[0] - cx) + abs(r[1] - cy) - 1, 0), 0, cell_key(r),
+             r)]
+    while heap:
+        _f, ng, _k, cur = heapq.heappop(heap)
+        g = -ng
+        if g > best[cur]:
+            continue
+        if abs(cur[0] - cx) + abs(cur[1] - cy) == 1:
+            out = []
+            while parent[cur] is not None:
+                out.append(cur)
+                cur = parent[cur]
+            return out[::-1]
+        for dx, dy in ((1, 0), (0, 1), (-1, 0), (0, -1)):
+            nb = (cur[0] + dx, cur[1] + dy)
+            if nb in tiles and g + 1 < best.get(nb, 1 << 60):
+                best[nb] = g + 1
+                parent[nb] = cur
+                h = max(abs(nb[0] - cx) + abs(nb[1] - cy) - 1, 0)
+                heapq.heappush(heap, (g + 1 + h, -g - 1, cell_key(nb), nb))
+    return None
+
+
+def test_walk_comparison_detects_a_wrong_tie_order() -> None:
+    """The walks depend on the order inside a level, so comparing walks
+    catches a kernel that breaks it: on the cases above the compiled walk
+    is the Python A*'s with ties by ``(x, y)`` every time, and differs
+    from the same A* with ties by ``(y, x)`` (a kernel that numbered
+    cells ``y·W + x``) on many of them."""
+    rng = random.Random(15)
+    same = differ = 0
+    for occ, r, c in _walk_cases(rng, 200):
+        if abs(r[0] - c[0]) + abs(r[1] - c[1]) <= 1:
+            continue
+        xs, ys = occ.occ.nonzero()
+        tiles = {(int(x) + occ.x0, int(y) + occ.y0)
+                 for x, y in zip(xs, ys, strict=True)}
+        w = occ.walk(r, c)
+        assert w == _astar_walk(tiles, r, c, lambda t: t)
+        same += 1
+        differ += w != _astar_walk(tiles, r, c, lambda t: (t[1], t[0]))
+    assert same > 150 and differ > same // 4
