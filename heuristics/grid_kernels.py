@@ -178,7 +178,16 @@ def _walk_astar(occ2: np.ndarray, rx: int, ry: int, cx: int, cy: int,
         if ns == 0 and head == na:
             if n1 == 0 and n2 == 0:
                 break
-            f1[:n1].sort()
+            if n1 > 24:
+                f1[:n1].sort()
+            else:  # insertion sort: a level holds few entries
+                for a in range(1, n1):
+                    key = f1[a]
+                    b = a - 1
+                    while b >= 0 and f1[b] > key:
+                        f1[b + 1] = f1[b]
+                        b -= 1
+                    f1[b + 1] = key
             spare = arr
             arr = f1
             head = 0
