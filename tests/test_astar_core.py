@@ -195,6 +195,16 @@ def test_flow_lp_potential_in_the_heuristic_keeps_optimality(
     assert ran >= 8, ran
 
 
+def _kernel_potential(tabs, index, inT, tiles, robot) -> float:
+    """``astar_core._potential`` of the state ``(tiles, robot)``."""
+    import numpy as np
+
+    row = np.array(sorted(index[c] for c in tiles), dtype=np.int32)
+    inC = np.zeros(len(index), dtype=np.int64)
+    inC[row] = 1
+    return astar_core._potential(row, index[robot], inT, inC, 1, tabs)
+
+
 def test_compiled_potential_equals_flow_potential_value() -> None:
     """``astar_core._potential`` on the universe tables equals
     :meth:`FlowPotential.value` on random configurations and robot cells
@@ -221,10 +231,7 @@ def test_compiled_potential_equals_flow_potential_value() -> None:
         for _ in range(20):
             tiles = frozenset(rng.sample(cells, inst.n))
             robot = rng.choice(sorted(tiles))
-            row = np.array(sorted(index[c] for c in tiles), dtype=np.int32)
-            inC = np.zeros(len(cells), dtype=np.int64)
-            inC[row] = 1
-            got = astar_core._potential(row, index[robot], inT, inC, 1, tabs)
+            got = _kernel_potential(tabs, index, inT, tiles, robot)
             assert got == pytest.approx(pot.value(tiles, robot), abs=1e-9)
             checked += 1
     assert checked >= 200 and with_cuts >= 3, (checked, with_cuts)
@@ -265,10 +272,7 @@ def test_compiled_potential_set_equals_its_maximum() -> None:
             else:
                 tiles = frozenset(rng.sample(cells, inst.n))
                 robot = rng.choice(sorted(tiles))
-            row = np.array(sorted(index[c] for c in tiles), dtype=np.int32)
-            inC = np.zeros(len(cells), dtype=np.int64)
-            inC[row] = 1
-            got = astar_core._potential(row, index[robot], inT, inC, 1, tabs)
+            got = _kernel_potential(tabs, index, inT, tiles, robot)
             want = max(p.value(tiles, robot) for p in pset.members)
             assert got == pytest.approx(want, abs=1e-9)
             assert want == pytest.approx(pset.value(tiles, robot))
