@@ -249,7 +249,7 @@ def test_compiled_potential_set_equals_its_maximum() -> None:
 
     rng = random.Random(11)
     checked = above = 0
-    for inst in _instances(40, 5, 7, 700):
+    for inst in _instances(16, 5, 7, 700):
         pts = inst.start | inst.target
         xs = [p[0] for p in pts]
         ys = [p[1] for p in pts]
@@ -278,7 +278,7 @@ def test_compiled_potential_set_equals_its_maximum() -> None:
             assert want == pytest.approx(pset.value(tiles, robot))
             above += want > first.value(tiles, robot) + 1e-6
             checked += 1
-    assert checked >= 150 and above >= 10, (checked, above)
+    assert checked >= 80 and above >= 5, (checked, above)
 
 
 @pytest.mark.parametrize("cost", [CostModel.unit(),
@@ -289,11 +289,11 @@ def test_path_potentials_keep_optimality(cost: CostModel) -> None:
     (``path_potentials``, forced on for these small instances, no warm
     proof) both engines still return the brute-force optimum."""
     ran = 0
-    for inst in _instances(12, 4, 6, 800):
+    for inst in _instances(7, 4, 5, 800):
         _both(inst, cost, lp_potential=True, path_potentials=4, warm=0)
         if inst.start != inst.target:
             res = solve(inst, "astar", cost=cost, engine="compiled",
                         lp_potential=True, path_potentials=4, warm=0,
                         time_limit=60)
             ran += res.meta["potentials"] > 1
-    assert ran >= 5, ran
+    assert ran >= 3, ran

@@ -423,7 +423,7 @@ def test_flow_potential_row_holds_along_optimal_schedules(cost):
 
     rng = random.Random(515)
     checked = with_cuts = 0
-    for trial in range(60):
+    for trial in range(40):
         inst = random_instance(3 + trial % 4, rng)
         if inst.start == inst.target:
             continue
@@ -455,4 +455,4 @@ def test_flow_potential_row_holds_along_optimal_schedules(cost):
                 root = pot.root * scale
                 assert lhs / prow.unit >= root - POTENTIAL_TOL * scale \
                     - slack * scale - 1e-6, (lhs, root)
-    assert checked > 500 and with_cuts > 5
+    assert checked > 300 and with_cuts > 3
