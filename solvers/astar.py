@@ -829,10 +829,11 @@ def _library_bound(instance: Instance, cost: CostModel,
     return float(vals[name]), name
 
 
-def _root_potential(instance: Instance, cost: CostModel,
-                    time_limit: float | None) -> Any:
+def root_potential(instance: Instance, cost: CostModel,
+                   time_limit: float | None) -> Any:
     """The flow-LP potential of the start, or ``None`` (declined,
-    unsolved within ``time_limit``, or the bounds package missing)."""
+    unsolved within ``time_limit``, or the bounds package missing or
+    failing); also the potential rows of ``cpsat`` / ``ilp``."""
     try:
         from lower_bounds.flow_lp import TIME_LIMIT, flow_lp_potential
     except ImportError:
@@ -871,7 +872,7 @@ def _path_potentials(instance: Instance, cost: CostModel, root: Any,
         return root
     step = len(states) / count
     picks = sorted({int(k * step + step / 2) for k in range(count)})
-    picks = [states[min(k, len(states) - 1)] for k in picks]
+    picks = [states[k] for k in picks]  # (count−1)·step + step/2 < len
     lim = TIME_LIMIT if time_limit is None else time_limit
     try:
         return flow_lp_potentials(instance, picks, cost, lim, first=root)
@@ -1042,7 +1043,7 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     potential = None
     held: dict[str, float] = {}
     if want_potential:
-        potential = _root_potential(
+        potential = root_potential(
             instance, cost,
             None if b_end is None else b_end - time.perf_counter())
         if potential is not None and library:

@@ -212,14 +212,15 @@ def _potential(row, r, inT, inC, stamp, pot):
     :class:`lower_bounds.flow_lp.PotentialSet`, or one
     :class:`lower_bounds.flow_lp.FlowPotential`) of the tiles ``row`` and
     robot ``r`` from its universe tables ``pot = (pv, pt, pr, kw, km, kr,
-    kptr, kidx, kpp)``: per member j ``pv[2 + j]`` the constant (tolerance
-    included), ``pt[j]``/``pr[j]`` the tile and robot terms per cell, its
-    cuts ``kpp[j]..kpp[j+1]`` (weight, premise cell, robot cells, and via
-    ``kptr`` the cells that must be empty)."""
+    kptr, kidx, kpp)``: ``pv[0]`` 1 when switched on, per member j
+    ``pv[1 + j]`` the constant (tolerance included), ``pt[j]``/``pr[j]``
+    the tile and robot terms per cell, its cuts ``kpp[j]..kpp[j+1]``
+    (weight, premise cell, robot cells, and via ``kptr`` the cells that
+    must be empty)."""
     pv, pt, pr, kw, km, kr, kptr, kidx, kpp = pot
     best = -np.inf
     for j in range(pt.shape[0]):
-        v = pv[2 + j] + pr[j, r]
+        v = pv[1 + j] + pr[j, r]
         for i in range(row.shape[0]):
             v += pt[j, row[i]]
         for k in range(kpp[j], kpp[j + 1]):
@@ -246,7 +247,7 @@ def _bounds(row, r, xy, inT, tcells, inC, stamp, m_known, fp, ip, mom,
     """``(M(C), h(C, r))`` for the tiles ``row`` (``inC[c] == stamp``):
     :func:`solvers.astar_kernels.bounds_xy` plus the count part of
     count_far; the moment term and the flow-LP potential (when
-    ``pot[0][1] != 0``) only when ``mom``."""
+    ``pot[0][0] != 0``) only when ``mom``."""
     me, ml, pk, dp = fp[0], fp[1], fp[2], fp[3]
     n = row.shape[0]
     k = 0
@@ -278,7 +279,7 @@ def _bounds(row, r, xy, inT, tcells, inC, stamp, m_known, fp, ip, mom,
         h = cf
     if mv > h:
         h = mv
-    if mom and pot[0][1] != 0:
+    if mom and pot[0][0] != 0:
         pv = _potential(row, r, inT, inC, stamp, pot)
         if pv > h:
             h = pv
@@ -727,14 +728,14 @@ def _pot_tables(pot: Any, cells: list[Cell], index: dict[Cell, int],
     members = ([] if pot is None
                else list(getattr(pot, "members", None) or [pot]))
     K = max(len(members), 1)
-    pv = np.zeros(2 + K)
+    pv = np.zeros(1 + K)
+    pv[0] = 1.0 if members else 0.0
     pt = np.zeros((K, ncell))
     pr = np.zeros((K, ncell))
     kw, km, kr, kidx, kptr, kpp = [], [], [], [], [0], [0]
     for j, p in enumerate(members):
         reg = np.array([p.index(c) for c in cells], dtype=np.int64)
-        pv[1] = 1.0
-        pv[2 + j] = p.const - POTENTIAL_TOL
+        pv[1 + j] = p.const - POTENTIAL_TOL
         pt[j] = p.tile[reg]
         pr[j] = p.robot[reg]
         for k in range(len(p.cut_w)):
@@ -751,7 +752,6 @@ def _pot_tables(pot: Any, cells: list[Cell], index: dict[Cell, int],
         kpp.append(len(kw))
     if not members:
         kpp.append(0)
-    pv[0] = len(members)
     return (pv, pt, pr, np.asarray(kw, dtype=np.float64),
             np.asarray(km, dtype=np.int64),
             np.asarray(kr, dtype=np.bool_).reshape(len(kw), ncell),

@@ -81,6 +81,7 @@ class Formulation:
     zl: list = field(default_factory=list)
     pq: dict = field(default_factory=dict)
     py: dict = field(default_factory=dict)
+    prow: PotentialRow | None = None  # the potential rows' coefficients
     objective: Any = None
 
     def hint(self, traj: Trajectory):
@@ -124,8 +125,8 @@ class Formulation:
         for t, zt in enumerate(tm.cumulative_cost(traj, trips_only=True)):
             if t > 0 and self.zl:
                 yield self.zl[t], zt
-        if self.pq or self.py:
-            prow = tm.potential_row(POTENTIAL_UNIT)
+        prow = self.prow
+        if prow is not None:
             for t, q in self.pq.items():
                 _tiles, rob, car = traj.states[t]
                 yield q, prow.carry[rob] if car else 0
@@ -341,9 +342,9 @@ def build(tm: TimeModel, em: Emitter, lb_scaled: int, cuts: bool = True,
                 lhs = (lsum(coef[i] * x[i, t] for i in range(V) if coef[i])
                        + const + carry * c[t])
                 em.add(lhs <= (zl[H] - zl[t] if side == "rest" else zl[t]))
-    prow = tm.potential_row(POTENTIAL_UNIT) if cuts else None
-    if prow is not None:
-        _potential_rows(tm, em, F, prow, deadline)
+    F.prow = tm.potential_row(POTENTIAL_UNIT) if cuts else None
+    if F.prow is not None:
+        _potential_rows(tm, em, F, deadline)
     F.objective = z[H]
     em.add(F.objective >= lb_scaled)
     if obj_cap is not None:
@@ -357,7 +358,7 @@ POTENTIAL_UNIT = 1000
 
 
 def _potential_rows(tm: TimeModel, em: Emitter, F: Formulation,
-                    prow: PotentialRow, deadline: float | None) -> None:
+                    deadline: float | None) -> None:
     """The flow potential as a cost-to-go row at every state t < H
     (proof: :meth:`solvers.timeexp.TimeModel.potential_row`).
 
@@ -368,7 +369,7 @@ def _potential_rows(tm: TimeModel, em: Emitter, F: Formulation,
     on side] + [m misplaced] − 1 − Σ_blocked x``, ``y ≥ 0`` (the least
     such ``y`` is cut k's premise)."""
     V, H = len(tm.cells), tm.horizon
-    x, r, c, z = F.x, F.r, F.c, F.z
+    x, r, c, z, prow = F.x, F.r, F.c, F.z, F.prow
     lsum = em.lsum
     K = prow.unit
     lo = min(0, min(prow.carry))

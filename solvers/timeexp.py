@@ -150,23 +150,6 @@ def external_lower_bound(instance: Instance, cost: CostModel,
     return float(max(vals.values())), "lower_bounds.best_lower_bound"
 
 
-def root_potential(instance: Instance, cost: CostModel,
-                   time_limit: float | None) -> Any:
-    """The flow-LP potential of the start
-    (:func:`lower_bounds.flow_lp.flow_lp_potential`), or ``None``
-    (declined, unsolved in ``time_limit``, or failed)."""
-    try:
-        from lower_bounds.flow_lp import TIME_LIMIT, flow_lp_potential
-
-        lim = TIME_LIMIT if time_limit is None else min(TIME_LIMIT,
-                                                        time_limit)
-        if lim <= 0:
-            return None
-        return flow_lp_potential(instance, cost=cost, time_limit=lim)
-    except Exception:  # a broken bound must not stop the solver
-        return None
-
-
 # ---------------------------------------------------------------- region
 def _box_cells(box: tuple[int, int, int, int], margin: int) -> list[Cell]:
     x0, y0, x1, y1 = box
@@ -251,14 +234,6 @@ class PotentialRow:
     carry: tuple[int, ...]
     cuts: tuple[tuple[int, tuple[int, ...], int, bool, tuple[int, ...]],
                 ...]
-
-
-def pot_tol() -> float:
-    """The tolerance :class:`FlowPotential` subtracts (already in its
-    ``value``, not in its arrays)."""
-    from lower_bounds.flow_lp import POTENTIAL_TOL
-
-    return POTENTIAL_TOL
 
 
 @dataclass
@@ -445,12 +420,14 @@ class TimeModel:
         pot = self.potential
         if pot is None:
             return None
+        from lower_bounds.flow_lp import POTENTIAL_TOL
+
         K = unit * self.scale
         idx = [pot.index(c) for c in self.cells]
         tile = tuple(math.floor(K * float(pot.tile[k])) for k in idx)
         robot = tuple(math.floor(K * float(pot.robot[k])) for k in idx)
         carry = tuple(math.floor(K * float(pot.carry[k])) for k in idx)
-        const = math.floor(K * (pot.const - pot_tol()))
+        const = math.floor(K * (pot.const - POTENTIAL_TOL))
         cuts = []
         for k in range(len(pot.cut_w)):
             w = math.floor(K * float(pot.cut_w[k]))
@@ -866,6 +843,8 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
     held: dict[str, float] = {}
     if bounds == "best" and potential:
         # the root flow LP once: a row per state and the flow_lp bound
+        from solvers.astar import root_potential
+
         pot = root_potential(instance, cost, None if time_limit is None
                              else POTENTIAL_SHARE * time_limit)
         if pot is not None:

@@ -20,6 +20,7 @@ from instances.result import Status
 from instances.schedule import Op, Schedule
 from instances.verify import verify
 from solvers import timeexp
+from solvers.astar import root_potential
 from solvers.registry import solve
 from tests.shapes import random_instance
 
@@ -357,7 +358,7 @@ def _hint_is_feasible(inst: Instance, cost: CostModel, sched: Schedule,
     lbc = timeexp.chain_matching(inst, cost)
     cells = timeexp.proven_region(inst, cost, c, lbc)
     H = timeexp.proven_horizon(cost, c) + 2  # so the hint ends in nops
-    pot = timeexp.root_potential(inst, cost, None) if potential else None
+    pot = root_potential(inst, cost, None) if potential else None
     assert pot is not None or not potential
     tm = timeexp.TimeModel(inst, tuple(cells), H, weights, scale, pot)
     traj = tm.trajectory(sched)
@@ -430,7 +431,7 @@ def test_flow_potential_row_holds_along_optimal_schedules(cost):
         res = solve(inst, "astar", cost=cost)
         assert res.status == Status.OPTIMAL
         sched = res.schedule
-        pot = timeexp.root_potential(inst, cost, None)
+        pot = root_potential(inst, cost, None)
         assert pot is not None
         cells = set(timeexp._cells_of(inst, sched)) | inst.start | inst.target
         weights, scale = timeexp.integer_weights(cost)
