@@ -803,32 +803,6 @@ def _safe_run(s: _Search) -> tuple[bool, float]:
         return False, min(getattr(s, "root_bound", 0.0), s.UB)
 
 
-def _library_bound(instance: Instance, cost: CostModel,
-                   time_limit: float | None = None,
-                   held: dict[str, float] | None = None
-                   ) -> tuple[float, str | None]:
-    """``lower_bounds.best_lower_bound`` at the start and the name of the
-    bound that gave it (``(0, None)`` if missing); the bounds in ``held``
-    (already computed) are taken as they are.
-
-    Only the reported bound and the root test use it; the search keeps its
-    own consistent heuristic."""
-    held = held or {}
-    try:
-        from lower_bounds import all_bounds
-    except ImportError:
-        return 0.0, None
-    try:
-        vals = all_bounds(instance, None, cost, time_limit, skip=held)
-    except Exception:  # a broken bound must not stop A*
-        vals = {}
-    vals.update(held)
-    if not vals:
-        return 0.0, None
-    name = max(vals, key=lambda k: vals[k])
-    return float(vals[name]), name
-
-
 def root_potential(instance: Instance, cost: CostModel,
                    time_limit: float | None) -> Any:
     """The flow-LP potential of the start, or ``None`` (declined,
@@ -1053,10 +1027,13 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
     if known_bound is not None:
         extra, extra_src = float(known_bound), "caller"
     elif root_bounds:
-        extra, extra_src = _library_bound(
+        from solvers.certify import library_bound
+
+        got, extra_src = library_bound(
             instance, cost,
             None if b_end is None else max(0.0, b_end - time.perf_counter()),
             held)
+        extra = 0.0 if got is None else got
     else:
         extra, extra_src = 0.0, None
     seed_cost = math.inf

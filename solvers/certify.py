@@ -29,6 +29,32 @@ from instances.instance import Instance
 SEARCH_MAX_TILES = 16
 
 
+def library_bound(instance: Instance, cost: CostModel,
+                  time_limit: float | None = None,
+                  held: dict[str, float] | None = None
+                  ) -> tuple[float | None, str | None]:
+    """The maximum of :func:`lower_bounds.all_bounds` at the start (with
+    ``time_limit`` for its expensive bounds) and the bounds in ``held``
+    (already computed, taken as they are), and the name of the bound that
+    gave it: ``(0.0, None)`` when none applies, ``(None, reason)`` when
+    the bounds raise (a broken bound must not stop a solver; the caller
+    reports the reason)."""
+    held = held or {}
+    try:
+        from lower_bounds import all_bounds
+
+        vals = {**all_bounds(instance, None, cost, time_limit, skip=held),
+                **held}
+    except Exception as exc:
+        if not held:
+            return None, f"lower_bounds failed: {type(exc).__name__}: {exc}"
+        vals = dict(held)
+    if not vals:
+        return 0.0, None
+    name = max(vals, key=lambda k: vals[k])
+    return float(vals[name]), name
+
+
 @dataclass(frozen=True)
 class CertifiedBound:
     """``value`` = max of ``bounds``; ``source`` = the name that gave it;

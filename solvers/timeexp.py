@@ -133,23 +133,6 @@ def chain_matching(instance: Instance, cost: CostModel,
     return float(sum(mat[i][j] for i, j in zip(rows, cols, strict=True)))
 
 
-def external_lower_bound(instance: Instance, cost: CostModel,
-                         held: dict[str, float] | None = None
-                         ) -> tuple[float | None, str]:
-    """``lower_bounds.best_lower_bound`` if that module provides it; the
-    bounds in ``held`` (already computed) are taken as they are."""
-    held = held or {}
-    try:
-        from lower_bounds import all_bounds
-
-        vals = {**all_bounds(instance, None, cost, skip=held), **held}
-    except Exception as exc:  # a missing or broken helper is not fatal
-        return None, f"lower_bounds failed: {type(exc).__name__}: {exc}"
-    if not vals:
-        return 0.0, "lower_bounds.best_lower_bound"
-    return float(max(vals.values())), "lower_bounds.best_lower_bound"
-
-
 # ---------------------------------------------------------------- region
 def _box_cells(box: tuple[int, int, int, int], margin: int) -> list[Cell]:
     x0, y0, x1, y1 = box
@@ -852,8 +835,12 @@ def run_exact(name: str, backend: Backend, instance: Instance, *,
 
             held["flow_lp"] = lp_value_bound(pot.root, cost)
     meta["potential"] = pot is not None
-    lb_ext, lb_src = (external_lower_bound(instance, cost, held)
-                      if bounds == "best" else (None, f"bounds={bounds}"))
+    if bounds == "best":
+        from solvers.certify import library_bound
+
+        lb_ext, lb_src = library_bound(instance, cost, held=held)
+    else:
+        lb_ext, lb_src = None, f"bounds={bounds}"
     meta["lb_chain_matching"] = lb_chain
     meta["lb_external"] = lb_ext
     meta["lb_external_source"] = lb_src
