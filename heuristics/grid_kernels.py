@@ -495,6 +495,63 @@ def _lockstep(occ: np.ndarray, px: int, py: int, starts: np.ndarray,
     return res
 
 
+def _ring_arc_array() -> np.ndarray:
+    """:data:`instances.config.RING_ARCS` as a ``(256, 5)`` array: the
+    number of arcs, then their edge-neighbour indices (0, 2, 4, 6)."""
+    from instances.config import RING_ARCS
+    a = np.zeros((256, 5), dtype=np.int64)
+    for m, reps in enumerate(RING_ARCS):
+        a[m, 0] = len(reps)
+        a[m, 1:1 + len(reps)] = reps
+    return a
+
+
+_RING_ARCS = _ring_arc_array()
+
+
+@njit(cache=True)
+def _first_in_order(cut: np.ndarray, xs: np.ndarray, ys: np.ndarray,
+                    w: np.ndarray, use_cut: bool) -> int:
+    """Index of the first of the cells ``(xs[i], ys[i])`` (box indices)
+    in the order (−``w``, y, x), skipping those where ``cut`` is 1 when
+    ``use_cut``; −1 if none."""
+    best = -1
+    for i in range(xs.shape[0]):
+        if use_cut and cut[xs[i], ys[i]]:
+            continue
+        if (best < 0 or w[i] > w[best]
+                or (w[i] == w[best] and (ys[i] < ys[best]
+                                         or (ys[i] == ys[best]
+                                             and xs[i] < xs[best])))):
+            best = i
+    return best
+
+
+@njit(cache=True)
+def _first_removable(occ: np.ndarray, xs: np.ndarray, ys: np.ndarray,
+                     w: np.ndarray, arcs: np.ndarray) -> int:
+    """The first of the tiles ``(xs[i], ys[i])`` (box indices) in the
+    order (−``w``, y, x) if the 3×3 ring test proves it removable (one
+    neighbour group; ``arcs``: :data:`_RING_ARCS`), −2 if the test cannot
+    tell (the caller needs the articulation pass), −1 when there are no
+    tiles."""
+    i = _first_in_order(occ, xs, ys, w, False)
+    if i < 0:
+        return -1
+    W, H = occ.shape
+    rdx = (1, 1, 0, -1, -1, -1, 0, 1)  # instances.config.RING
+    rdy = (0, 1, 1, 1, 0, -1, -1, -1)
+    x = xs[i]
+    y = ys[i]
+    mask = 0
+    for b in range(8):
+        nx = x + rdx[b]
+        ny = y + rdy[b]
+        if 0 <= nx < W and 0 <= ny < H and occ[nx, ny]:
+            mask |= 1 << b
+    return i if arcs[mask, 0] <= 1 else -2
+
+
 class Occupancy:
     """A tile set as a ``uint8`` array over a box that grows on demand.
 
@@ -522,6 +579,8 @@ class Occupancy:
         self.version = 0
         self._cut: np.ndarray | None = None
         self._cut_version = -1
+        # first_removable: [ring answers, articulation passes]
+        self.select_stats = np.zeros(2, dtype=np.int64)
 
     def _alloc(self, x0: int, y0: int, x1: int, y1: int) -> None:
         m = self.margin
@@ -595,6 +654,23 @@ class Occupancy:
     def is_cut(self, c: Cell) -> bool:
         """Is ``c`` (a mirrored tile) a cut tile?"""
         return bool(self.cut_mask()[c[0] - self.x0, c[1] - self.y0])
+
+    def first_removable(self, cells: np.ndarray, w: np.ndarray) -> int:
+        """Index of the first of ``cells`` (an ``(m, 2)`` array of
+        mirrored tiles, which must be connected) in the order (−``w``,
+        y, x) that is not a cut tile, −1 if none: the first one itself
+        when the ring test proves it removable, else the first one that
+        :meth:`cut_mask` leaves (the same answer; ``select_stats`` counts
+        [ring answers, articulation passes])."""
+        xs = np.ascontiguousarray(cells[:, 0] - self.x0)
+        ys = np.ascontiguousarray(cells[:, 1] - self.y0)
+        w = np.ascontiguousarray(w, dtype=np.float64)
+        r = _first_removable(self.occ, xs, ys, w, _RING_ARCS)
+        if r == -2:
+            self.select_stats[1] += 1
+            return int(_first_in_order(self.cut_mask(), xs, ys, w, True))
+        self.select_stats[0] += r >= 0
+        return int(r)
 
     def lockstep(self, p: Cell, starts: list[Cell], budget: int
                  ) -> bool | None:

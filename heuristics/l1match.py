@@ -308,6 +308,27 @@ def _column_duals(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
 
 
 @njit(cache=True)
+def _live_weights(row_alive: np.ndarray, rx: np.ndarray, ry: np.ndarray,
+                  cx: np.ndarray, cy: np.ndarray,
+                  col4row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The live rows (increasing) and their matched costs, as
+    :meth:`L1Assignment.weights` computes them."""
+    n = 0
+    for i in range(row_alive.shape[0]):
+        n += row_alive[i]
+    rows = np.empty(n, dtype=np.int64)
+    w = np.empty(n)
+    n = 0
+    for i in range(row_alive.shape[0]):
+        if row_alive[i]:
+            j = col4row[i]
+            rows[n] = i
+            w[n] = np.abs(rx[i] - cx[j]) + np.abs(ry[i] - cy[j])
+            n += 1
+    return rows, w
+
+
+@njit(cache=True)
 def _lipschitz(W: int, H: int, phi: np.ndarray) -> bool:
     """``|φ(a) − φ(b)| ≤ 1`` for all neighbours ``a, b`` of the W×H grid
     (nodes numbered as in :func:`_grid_flow`)."""
@@ -772,6 +793,12 @@ class L1Assignment(MatchingUpdates):
     def weights(self, rows: np.ndarray) -> np.ndarray:
         """Matched costs of ``rows``."""
         return self._cost(rows, self.col4row[rows])
+
+    def live_weights(self) -> tuple[np.ndarray, np.ndarray]:
+        """The live rows and :meth:`weights` of them, in one compiled
+        pass."""
+        return _live_weights(self.row_alive, self.rx, self.ry, self.cx,
+                             self.cy, self.col4row)
 
     def total(self) -> float:
         rows = np.nonzero(self.row_alive)[0]

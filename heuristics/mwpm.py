@@ -37,7 +37,11 @@ Choices (ALGORITHMS.md §9, question 6)
   ``max_transfers`` (default ``M(S)``) gives ``iteration_limit``.
 
 Removability comes from :class:`heuristics.local.RemovableOracle`
-(``removal="tarjan"``: one articulation pass per transfer, same result).
+(``removal="tarjan"``: one articulation pass per transfer, same result);
+in ``literal`` mode with the oracle, from
+:meth:`heuristics.grid_kernels.Occupancy.first_removable` (the ring test
+of the first row in order, else one compiled articulation pass; the same
+row).
 
 Failure reasons: ``no_movable_tile`` (every removable tile is on its
 matched goal, e.g. the cup–cap fixture), ``no_progress`` (no candidate
@@ -70,6 +74,7 @@ from heuristics.local import (
 from instances.cost import CostModel
 from instances.geometry import Cell, neighbours
 from instances.instance import Instance
+from instances.jit import njit
 from instances.result import Result, Status
 
 REASONS = ("no_movable_tile", "no_progress", "cycle", "iteration_limit",
@@ -101,6 +106,53 @@ class _Metric:
             return np.abs(cells - self.ta[j]).sum(axis=1).astype(float)
         f = self.fields[j]
         return np.array([f.get((x, y), np.inf) for x, y in cells.tolist()])
+
+
+@njit(cache=True)
+def _nearest_cells(qa: np.ndarray, cnt: np.ndarray, ex: int, ey: int,
+                   tx: int, ty: int, w: float, kc: int) -> np.ndarray:
+    """MWPMexpand's candidate scan without obstacles, compiled: among the
+    border cells ``qa`` (``cnt``: their numbers of tile neighbours) other
+    than ℓ = (ex, ey) with a tile neighbour besides ℓ, those at the least
+    L1 distance to (tx, ty), in ``(y, x)`` order, at most ``kc`` of
+    them; none unless that distance is below ``w``."""
+    n = qa.shape[0]
+    dmin = -1
+    m = 0
+    for i in range(n):
+        x = qa[i, 0]
+        y = qa[i, 1]
+        dl = abs(x - ex) + abs(y - ey)
+        if dl == 0 or (dl == 1 and cnt[i] == 1):
+            continue
+        d = abs(x - tx) + abs(y - ty)
+        if dmin < 0 or d < dmin:
+            dmin = d
+            m = 1
+        elif d == dmin:
+            m += 1
+    if dmin < 0 or not dmin < w:
+        return np.empty((0, 2), dtype=np.int64)
+    sel = np.empty((m, 2), dtype=np.int64)
+    m = 0
+    for i in range(n):
+        x = qa[i, 0]
+        y = qa[i, 1]
+        dl = abs(x - ex) + abs(y - ey)
+        if dl == 0 or (dl == 1 and cnt[i] == 1):
+            continue
+        if abs(x - tx) + abs(y - ty) == dmin:
+            # insertion by (y, x): ties are few
+            j = m
+            while j > 0 and (sel[j - 1, 1] > y or (sel[j - 1, 1] == y
+                                                   and sel[j - 1, 0] > x)):
+                sel[j, 0] = sel[j - 1, 0]
+                sel[j, 1] = sel[j - 1, 1]
+                j -= 1
+            sel[j, 0] = x
+            sel[j, 1] = y
+            m += 1
+    return sel[:min(m, kc)]
 
 
 class _Border(CellArray):
@@ -267,15 +319,24 @@ def mwpm(instance: Instance, *, cost: CostModel,
         i = row_of[ell]
         j = match.partner(i)
         w = match.weight(i)
-        qa = candidate_cells(ell)
-        if not len(qa):
-            return None
-        d = metric.to(j, qa)
-        dmin = d.min()
-        if not dmin < w:
-            return None
-        cells = [(int(x), int(y)) for x, y in qa[d == dmin].tolist()]
-        best = sorted(cells, key=yx)[:kc]
+        if metric.fields is None:  # L1: one compiled scan
+            qa = border.view()
+            sel = _nearest_cells(qa, border.cnt[:len(qa)], ell[0], ell[1],
+                                 int(metric.ta[j, 0]), int(metric.ta[j, 1]),
+                                 w, kc)
+            if not len(sel):
+                return None
+            best = [(int(x), int(y)) for x, y in sel.tolist()]
+        else:
+            qa = candidate_cells(ell)
+            if not len(qa):
+                return None
+            d = metric.to(j, qa)
+            dmin = d.min()
+            if not dmin < w:
+                return None
+            cells = [(int(x), int(y)) for x, y in qa[d == dmin].tolist()]
+            best = sorted(cells, key=yx)[:kc]
         if len(best) == 1:
             return best[0], j
         best_cc: int | None = None
@@ -294,22 +355,29 @@ def mwpm(instance: Instance, *, cost: CostModel,
             if transfers >= limit:
                 reason = "iteration_limit"
                 break
-            rows = np.nonzero(match.row_alive)[0]
-            w = match.weights(rows)
+            if use_l1:
+                rows, w = match.live_weights()
+            else:
+                rows = np.nonzero(match.row_alive)[0]
+                w = match.weights(rows)
             rc = row_cell[rows]
-            if oracle is not None:
+            if oracle is not None and mode == "literal":
+                # the first removable row of the (−w, y, x) order: ring
+                # tests down that order, then one compiled articulation
+                # pass if they do not decide (the same row either way)
+                first = occ.first_removable(rc, w)
+                order = np.arange(0) if first < 0 else np.array([first])
+
+                def is_rem(_c: Cell) -> bool:
+                    return True
+            elif oracle is not None:
                 # one compiled articulation pass, every row at once
                 oracle.new_step()
                 oracle.stats["tarjan"] += 1
                 cut = occ.cut_mask()
                 ok = np.nonzero(cut[rc[:, 0] - occ.x0,
                                     rc[:, 1] - occ.y0] == 0)[0]
-                if mode == "literal" and ok.size:
-                    # only the first removable row of the (−w, y, x) order
-                    top = ok[w[ok] == w[ok].max()]
-                    order = top[np.lexsort((rc[top, 0], rc[top, 1]))[:1]]
-                else:
-                    order = ok[np.lexsort((rc[ok, 0], rc[ok, 1], -w[ok]))]
+                order = ok[np.lexsort((rc[ok, 0], rc[ok, 1], -w[ok]))]
 
                 def is_rem(_c: Cell) -> bool:
                     return True

@@ -226,3 +226,47 @@ def test_walk_comparison_detects_a_wrong_tie_order() -> None:
         same += 1
         differ += w != _astar_walk(tiles, r, c, lambda t: (t[1], t[0]))
     assert same > 150 and differ > same // 4
+
+
+def test_first_removable_is_the_first_non_cut_tile_in_order() -> None:
+    """Occupancy.first_removable (ring test of the first tile, else the
+    articulation pass) returns the first tile of the (−w, y, x) order
+    that networkx does not call an articulation point, on polyominoes
+    that follow transfers, with many tied weights; both of its ways of
+    answering are exercised."""
+    import networkx as nx
+    import numpy as np
+
+    rng = random.Random(21)
+    occ_stats = np.zeros(2, dtype=np.int64)
+    for trial in range(150):
+        tiles = set(random_polyomino(rng.randint(1, 60), rng))
+        occ = Occupancy(tiles, margin=trial % 3)
+        for _ in range(5):
+            g = nx.Graph()
+            g.add_nodes_from(tiles)
+            g.add_edges_from((c, nb) for c in tiles for nb in neighbours(c)
+                             if nb in tiles)
+            cut = set(nx.articulation_points(g)) if len(tiles) > 2 \
+                else set()
+            cells = sorted(tiles)
+            rng.shuffle(cells)
+            cells = cells[:rng.randint(0, len(cells))]
+            w = np.array([float(rng.randint(0, 3)) for _ in cells])
+            order = sorted(range(len(cells)),
+                           key=lambda i: (-w[i], cells[i][1], cells[i][0]))
+            want = next((i for i in order if cells[i] not in cut), -1)
+            arr = np.array(cells, dtype=np.int64).reshape(-1, 2)
+            assert occ.first_removable(arr, w) == want, trial
+            movable = sorted(tiles - cut)
+            if len(tiles) < 2:
+                break
+            t = rng.choice(movable)
+            tiles.discard(t)
+            occ.remove(t)
+            d = rng.choice(sorted({nb for c in tiles for nb in neighbours(c)}
+                                  - tiles - {t}))
+            tiles.add(d)
+            occ.add(d)
+        occ_stats += occ.select_stats
+    assert occ_stats[0] > 100 and occ_stats[1] > 100

@@ -57,6 +57,18 @@ def test_initial_matching_costs_the_dense_optimum():
     assert same > 10
 
 
+def test_live_weights_equal_weights_of_the_live_rows():
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        k = int(rng.integers(1, 40))
+        cells = random_cells(rng, k)
+        a = L1Assignment(cells[:k], cells[k:])
+        a.row_alive[rng.random(k) < 0.3] = False
+        live, w = a.live_weights()
+        assert np.array_equal(live, np.nonzero(a.row_alive)[0])
+        assert np.array_equal(w, a.weights(live))
+
+
 def test_rows_on_column_cells():
     """A row cell that is also a column cell (distance 0)."""
     rows = np.array([(0, 0), (3, 1), (5, 5)])

@@ -217,3 +217,40 @@ def test_matching_size_guard():
     assert res.meta["reason"] == "matching_too_large"
     assert solve(inst, "mwpm", max_matching=8).meta.get(
         "reason") != "matching_too_large"
+
+
+def test_compiled_candidate_scan_equals_the_numpy_scan():
+    """_nearest_cells (MWPMexpand's obstacle-free candidate scan) returns
+    the cells of the numpy scan it replaces: border cells other than ℓ
+    with a tile neighbour besides ℓ, at the least distance to the target
+    cell, if below w, sorted by (y, x), the first kc."""
+    from heuristics.mwpm import _nearest_cells
+
+    rng = np.random.default_rng(3)
+    found = ties = 0
+    for _ in range(400):
+        m = int(rng.integers(0, 40))
+        idx = rng.choice(100, m, replace=False)
+        qa = np.stack([idx // 10, idx % 10], axis=1).astype(np.int64) - 4
+        cnt = rng.integers(1, 5, m).astype(np.int64)
+        ell = (int(rng.integers(-5, 6)), int(rng.integers(-5, 6)))
+        if m and rng.random() < 0.3:
+            ell = (int(qa[0, 0]), int(qa[0, 1]))
+        t = (int(rng.integers(-8, 9)), int(rng.integers(-8, 9)))
+        w = float(rng.integers(0, 12))
+        kc = int(rng.integers(1, 5))
+        dl = np.abs(qa - np.asarray(ell)).sum(axis=1)
+        cand = qa[(dl > 0) & ~((cnt == 1) & (dl == 1))]
+        want: list = []
+        if len(cand):
+            d = np.abs(cand - np.asarray(t)).sum(axis=1).astype(float)
+            if d.min() < w:
+                cells = [(int(x), int(y)) for x, y in
+                         cand[d == d.min()].tolist()]
+                want = sorted(cells, key=lambda c: (c[1], c[0]))[:kc]
+        got = _nearest_cells(qa.reshape(-1, 2), cnt, ell[0], ell[1], t[0],
+                             t[1], w, kc)
+        assert [tuple(c) for c in got.tolist()] == want
+        found += len(want) > 0
+        ties += len(want) > 1
+    assert found > 150 and ties > 30
