@@ -266,6 +266,173 @@ def _grid_flow(W: int, H: int, excess: np.ndarray, flow: np.ndarray,
 
 
 @njit(cache=True)
+def _grid_flow_dfs(W: int, H: int, excess: np.ndarray, flow: np.ndarray,
+                   pi: np.ndarray, stats: np.ndarray) -> int:
+    """:func:`_grid_flow` (same arguments, same grid, the same
+    primal–dual invariants and Dijkstra steps) with the flow at fixed
+    potentials found by depth-first sweeps instead of Dinic's level
+    graphs: a sweep runs a DFS from each source with excess over the
+    arcs of reduced cost 0, a node entered once per sweep unless it lies
+    on a path just augmented (then it stays usable, with its current arc:
+    grid arcs are uncapacitated), so a sweep costs O(grid) however long
+    the paths are; sweeps repeat while they augment, and a sweep that
+    augments nothing was a plain search from every source, which proves
+    that no path of reduced cost 0 is left (then the Dijkstra step
+    raises the potentials). Every augmenting path has reduced cost 0, so
+    the flow is a minimum-cost flow like :func:`_grid_flow`'s, though
+    where several exist not necessarily the same one. ``stats``: the
+    Dijkstra runs (``[0]``), the sweeps (``[1]``), the nodes the sweeps
+    entered (``[2]``) and the nodes Dijkstra settled (``[3]``). Returns
+    the number of sweeps, −1 if some sink is unreachable."""
+    Hp = H + 2
+    A = (W + 2) * Hp
+    off = np.array([Hp, 1, -Hp, -1], dtype=np.int64)
+    inside = np.zeros(A, dtype=np.bool_)
+    for x in range(W):
+        for y in range(H):
+            inside[(x + 1) * Hp + y + 1] = True
+    BIG = 1 << 60
+    dist = np.full(A, BIG, dtype=np.int64)
+    done = np.zeros(A, dtype=np.bool_)
+    R = 5 * A + 8
+    q = np.empty((3, R), dtype=np.int64)
+    qh = np.zeros(3, dtype=np.int64)
+    qn = np.zeros(3, dtype=np.int64)
+    mark = np.zeros(A, dtype=np.int64)  # stamp: entered; −stamp: usable
+    ptr = np.zeros(A, dtype=np.int64)
+    stack = np.empty(A + 1, dtype=np.int64)
+    sdir = np.empty(A + 1, dtype=np.int64)
+    srcs = np.empty(A, dtype=np.int64)
+    ns = 0
+    left = 0
+    for a in range(A):
+        if excess[a] > 0:
+            left += excess[a]
+            srcs[ns] = a
+            ns += 1
+    sweeps = 0
+    stamp = 0
+    fresh = False  # potentials just updated
+    while left > 0:
+        m = 0
+        for s in range(ns):  # the sources with excess left
+            if excess[srcs[s]] > 0:
+                srcs[m] = srcs[s]
+                m += 1
+        ns = m
+        sweeps += 1
+        stats[1] += 1
+        stamp += 1
+        found_any = False
+        for s in range(ns):
+            a0 = srcs[s]
+            while excess[a0] > 0 and mark[a0] != stamp:
+                if mark[a0] != -stamp:
+                    ptr[a0] = 0
+                mark[a0] = stamp
+                stats[2] += 1
+                top = 0
+                stack[0] = a0
+                found = False
+                while top >= 0:
+                    v = stack[top]
+                    if top > 0 and excess[v] < 0:
+                        found = True
+                        break
+                    moved = False
+                    while ptr[v] < 4:
+                        d = ptr[v]
+                        b = v + off[d]
+                        if (inside[b] and mark[b] != stamp
+                                and (flow[b, (d + 2) % 4] > 0
+                                     or 1 + pi[v] - pi[b] == 0)):
+                            if mark[b] != -stamp:
+                                ptr[b] = 0
+                            mark[b] = stamp
+                            stats[2] += 1
+                            sdir[top] = d
+                            top += 1
+                            stack[top] = b
+                            moved = True
+                            break
+                        ptr[v] += 1
+                    if not moved:  # v stays entered: dead this sweep
+                        top -= 1
+                        if top >= 0:
+                            ptr[stack[top]] += 1
+                if not found:
+                    break
+                for s2 in range(top):
+                    a = stack[s2]
+                    d = sdir[s2]
+                    b = stack[s2 + 1]
+                    if flow[b, (d + 2) % 4] > 0:
+                        flow[b, (d + 2) % 4] -= 1
+                    else:
+                        flow[a, d] += 1
+                excess[a0] -= 1
+                excess[stack[top]] += 1
+                left -= 1
+                found_any = True
+                for s2 in range(top + 1):  # usable again, arcs kept
+                    mark[stack[s2]] = -stamp
+        if found_any:
+            fresh = False
+            continue
+        if fresh:
+            return -2  # cannot happen: a shortest path has reduced cost 0
+        # no path of reduced cost 0: Dijkstra from all sources up to the
+        # nearest sink (distance δ), potentials raised by min(d, δ)
+        stats[0] += 1
+        fresh = True
+        for t in range(3):
+            qh[t] = 0
+            qn[t] = 0
+        for s in range(ns):
+            q[0, s] = srcs[s]
+            dist[srcs[s]] = 0
+        qn[0] = ns
+        cur = 0
+        delta = -1
+        while True:
+            t = cur % 3
+            if qn[t] == 0:
+                if qn[0] + qn[1] + qn[2] == 0:
+                    break
+                cur += 1
+                continue
+            a = q[t, qh[t]]
+            qh[t] = (qh[t] + 1) % R
+            qn[t] -= 1
+            if done[a] or dist[a] != cur:
+                continue
+            done[a] = True
+            stats[3] += 1
+            if excess[a] < 0:
+                delta = cur
+                break
+            for d in range(4):
+                b = a + off[d]
+                if not inside[b] or done[b]:
+                    continue
+                rc = 0 if flow[b, (d + 2) % 4] > 0 else 1 + pi[a] - pi[b]
+                nd = cur + rc
+                if nd < dist[b]:
+                    dist[b] = nd
+                    t2 = nd % 3
+                    q[t2, (qh[t2] + qn[t2]) % R] = b
+                    qn[t2] += 1
+        if delta < 0:
+            return -1
+        for a in range(A):
+            if inside[a]:
+                pi[a] += dist[a] if dist[a] < delta else delta
+            dist[a] = BIG
+            done[a] = False
+    return sweeps
+
+
+@njit(cache=True)
 def _column_duals(rx: np.ndarray, ry: np.ndarray, cx: np.ndarray,
                   cy: np.ndarray, col4row: np.ndarray,
                   row4col: np.ndarray) -> np.ndarray:
@@ -668,6 +835,11 @@ class L1Assignment(MatchingUpdates):
     column_duals : bool
         Replace the flow's certified duals by the dense class's duals of
         the same matching (default; the flow's duals otherwise).
+    flow : {"dinic", "dfs"}
+        The initial flow's kernel: :func:`_grid_flow` (default) or
+        :func:`_grid_flow_dfs`; both exact and certified, they may pick
+        different minimum matchings where several exist (then MWPMexpand
+        makes other transfers).
 
     Attributes as in :class:`heuristics.local.IncrementalAssignment`
     (``row_alive``, ``col_alive``, ``col4row``, ``row4col``, ``u``,
@@ -678,8 +850,11 @@ class L1Assignment(MatchingUpdates):
     """
 
     def __init__(self, rows: np.ndarray, cols: np.ndarray,
-                 column_duals: bool = True):
+                 column_duals: bool = True, flow: str = "dinic"):
+        if flow not in ("dfs", "dinic"):
+            raise ValueError("flow must be 'dfs' or 'dinic'")
         self.column_duals = column_duals
+        self.flow = flow
         rows = np.asarray(rows, dtype=np.float64).reshape(-1, 2)
         cols = np.asarray(cols, dtype=np.float64).reshape(-1, 2)
         k = rows.shape[0]
@@ -750,8 +925,9 @@ class L1Assignment(MatchingUpdates):
         flow = np.zeros((A, 4), dtype=np.int64)
         phi = np.zeros(A, dtype=np.int64)
         self.flow_stats = np.zeros(4, dtype=np.int64)
-        self.phases = _grid_flow(W, H, supply.copy(), flow, phi,
-                                 self.flow_stats)
+        kernel = _grid_flow_dfs if self.flow == "dfs" else _grid_flow
+        self.phases = kernel(W, H, supply.copy(), flow, phi,
+                             self.flow_stats)
         if self.phases < 0:
             raise RuntimeError("grid flow: a column cell is unreachable")
         self.flow_cost = int(flow.sum())

@@ -199,7 +199,8 @@ def mwpm(instance: Instance, *, cost: CostModel,
          mode: str = "literal", fallback: str | None = None,
          max_transfers: int | None = None,
          carry_candidates: int = 10, removal: str = "oracle",
-         max_matching: int = 12_000, sparse_above: int = 5000) -> Result:
+         max_matching: int = 12_000, sparse_above: int = 5000,
+         l1_flow: str = "dinic") -> Result:
     """MWPMexpand (deterministic; ``seed`` is unused).
 
     Parameters
@@ -236,6 +237,12 @@ def mwpm(instance: Instance, *, cost: CostModel,
         matchings exist it may choose another one, so schedules above the
         threshold can differ from the dense path's. ``meta["matching"]``
         says which was used.
+    l1_flow : {"dinic", "dfs"}
+        The initial flow of that matching
+        (:class:`heuristics.l1match.L1Assignment`'s ``flow``): both exact
+        and certified; ``"dfs"`` took 11.5 s instead of 19.2 s on the
+        n = 10⁴ Snakey grid and 5.5 s instead of 3.2 s on Boxy's, and may
+        pick another minimum matching (other transfers).
 
     Returns
     -------
@@ -250,10 +257,13 @@ def mwpm(instance: Instance, *, cost: CostModel,
         raise ValueError("removal must be 'oracle' or 'tarjan'")
     if fallback not in (None, "glc"):
         raise ValueError("fallback must be None or 'glc'")
+    if l1_flow not in ("dinic", "dfs"):
+        raise ValueError("l1_flow must be 'dinic' or 'dfs'")
     params = {"mode": mode, "fallback": fallback,
               "max_transfers": max_transfers,
               "carry_candidates": carry_candidates, "removal": removal,
-              "max_matching": max_matching, "sparse_above": sparse_above}
+              "max_matching": max_matching, "sparse_above": sparse_above,
+              "l1_flow": l1_flow}
     name = instance.name
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
@@ -274,7 +284,8 @@ def mwpm(instance: Instance, *, cost: CostModel,
     match: IncrementalAssignment | L1Assignment
     if use_l1:
         match = L1Assignment(np.asarray(out_cells, dtype=np.int64),
-                             np.asarray(in_cells, dtype=np.int64))
+                             np.asarray(in_cells, dtype=np.int64),
+                             flow=l1_flow)
     else:
         cmat = (np.array([metric.row(c) for c in out_cells])
                 if out_cells else np.zeros((0, 0)))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import random
 
 import numpy as np
+import pytest
 from scipy.optimize import linear_sum_assignment
 from shapes import random_instance
 
@@ -67,6 +68,26 @@ def test_live_weights_equal_weights_of_the_live_rows():
         live, w = a.live_weights()
         assert np.array_equal(live, np.nonzero(a.row_alive)[0])
         assert np.array_equal(w, a.weights(live))
+
+
+@pytest.mark.parametrize("flow", ["dfs", "dinic"])
+def test_both_flow_kernels_give_certified_optima(flow):
+    """The depth-first sweeps and Dinic's level graphs both end at a
+    minimum matching (SciPy's cost; the certificate in _solve holds, or
+    it would raise), also on larger boxes where the sweeps repeat many
+    times."""
+    rng = np.random.default_rng(7)
+    phases = 0
+    for trial in range(80):
+        k = int(rng.integers(1, 40)) if trial % 4 else int(
+            rng.integers(100, 300))
+        cells = random_cells(rng, k)
+        rows, cols = cells[:k], cells[k:]
+        a = L1Assignment(rows, cols, flow=flow)
+        assert a.total() == optimum(rows, cols) == a.flow_cost
+        assert a.reduced_min() >= 0
+        phases += a.phases
+    assert phases > 500
 
 
 def test_rows_on_column_cells():
@@ -151,7 +172,8 @@ def test_mwpm_on_the_flow_matching_is_verified():
     for _ in range(40):
         inst = random_instance(rng.randint(2, 40), rng,
                                rng.choice(("separated", "overlap")))
-        res = solve(inst, "mwpm", sparse_above=0, fallback="glc")
+        res = solve(inst, "mwpm", sparse_above=0, fallback="glc",
+                    l1_flow=rng.choice(("dinic", "dfs")))
         dense = solve(inst, "mwpm", fallback="glc")
         if inst.start == inst.target:
             continue
@@ -178,8 +200,8 @@ def test_augmenting_paths_equal_the_dense_kernel_in_mwpm_runs():
     stats = {"updates": 0, "long": 0}
 
     class Lockstep(L1Assignment):
-        def __init__(self, rows, cols):
-            super().__init__(rows, cols)
+        def __init__(self, rows, cols, flow="dinic"):
+            super().__init__(rows, cols, flow=flow)
             self.d = IncrementalAssignment(l1(rows, cols))
             self.cols = cols
             for x in ("col4row", "row4col", "u", "v"):
