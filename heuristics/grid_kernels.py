@@ -410,6 +410,139 @@ def _cut_mask(occ: np.ndarray, sx: int, sy: int, disc: np.ndarray,
 
 
 @njit(cache=True)
+def _compact_build(occ: np.ndarray, tid: np.ndarray, cells: np.ndarray,
+                   nbr: np.ndarray) -> int:
+    """Number the tiles of ``occ`` 0, 1, … (``tid``: the number per box
+    cell, −1 elsewhere; ``cells``: box indices per number) and list their
+    tile neighbours in the directions +x, +y, −x, −y (``nbr``, −1: none);
+    returns the number of tiles. ``tid`` is all −1 on entry."""
+    W, H = occ.shape
+    n = 0
+    for x in range(W):
+        for y in range(H):
+            if occ[x, y]:
+                tid[x, y] = n
+                cells[n, 0] = x
+                cells[n, 1] = y
+                n += 1
+    dxs = (1, 0, -1, 0)
+    dys = (0, 1, 0, -1)
+    for i in range(n):
+        x = cells[i, 0]
+        y = cells[i, 1]
+        for d in range(4):
+            nx = x + dxs[d]
+            ny = y + dys[d]
+            nbr[i, d] = (tid[nx, ny] if 0 <= nx < W and 0 <= ny < H
+                         else -1)
+    return n
+
+
+@njit(cache=True)
+def _compact_add(tid: np.ndarray, cells: np.ndarray, nbr: np.ndarray,
+                 nt: int, x: int, y: int) -> int:
+    """Tile (x, y) added to the numbering of :func:`_compact_build` (as
+    number ``nt``; ``cells``, ``nbr`` have room); returns the count."""
+    if tid[x, y] >= 0:
+        return nt
+    W, H = tid.shape
+    dxs = (1, 0, -1, 0)
+    dys = (0, 1, 0, -1)
+    tid[x, y] = nt
+    cells[nt, 0] = x
+    cells[nt, 1] = y
+    for d in range(4):
+        nx = x + dxs[d]
+        ny = y + dys[d]
+        j = tid[nx, ny] if 0 <= nx < W and 0 <= ny < H else -1
+        nbr[nt, d] = j
+        if j >= 0:
+            nbr[j, (d + 2) % 4] = nt
+    return nt + 1
+
+
+@njit(cache=True)
+def _compact_remove(tid: np.ndarray, cells: np.ndarray, nbr: np.ndarray,
+                    nt: int, x: int, y: int) -> int:
+    """Tile (x, y) removed from the numbering of :func:`_compact_build`
+    (the last number takes its place); returns the count."""
+    i = tid[x, y]
+    if i < 0:
+        return nt
+    for d in range(4):
+        j = nbr[i, d]
+        if j >= 0:
+            nbr[j, (d + 2) % 4] = -1
+    tid[x, y] = -1
+    last = nt - 1
+    if i != last:
+        cells[i, 0] = cells[last, 0]
+        cells[i, 1] = cells[last, 1]
+        tid[cells[i, 0], cells[i, 1]] = i
+        for d in range(4):
+            j = nbr[last, d]
+            nbr[i, d] = j
+            if j >= 0:
+                nbr[j, (d + 2) % 4] = i
+    return last
+
+
+@njit(cache=True)
+def _cut_compact(nbr: np.ndarray, nt: int, flag: np.ndarray) -> int:
+    """:func:`_cut_mask` on the numbering of :func:`_compact_build`: sets
+    ``flag[i] = 1`` on every cut tile of the tiles connected to tile 0
+    (iterative Hopcroft–Tarjan; the tree edge to the parent may count in
+    ``low``, harmless for articulation points, whose test is
+    ``low[child] ≥ disc[parent]``) and returns the number of tiles
+    reached. The arrays are per tile (``nt`` of them, not per box cell),
+    so the pass stays in cache."""
+    disc = np.full(nt, -1, dtype=np.int32)
+    low = np.empty(nt, dtype=np.int32)
+    sv = np.empty(nt, dtype=np.int32)
+    sk = np.empty(nt, dtype=np.int32)
+    disc[0] = 0
+    low[0] = 0
+    t = 1
+    sv[0] = 0
+    sk[0] = 0
+    sp = 1
+    root_children = 0
+    while sp > 0:
+        top = sp - 1
+        v = sv[top]
+        k = sk[top]
+        if k < 4:
+            sk[top] = k + 1
+            w = nbr[v, k]
+            if w < 0:
+                continue
+            d = disc[w]
+            if d >= 0:
+                if d < low[v]:
+                    low[v] = d
+                continue
+            disc[w] = t
+            low[w] = t
+            t += 1
+            sv[sp] = w
+            sk[sp] = 0
+            sp += 1
+            continue
+        sp -= 1
+        if sp >= 1:
+            p = sv[sp - 1]
+            if low[v] < low[p]:
+                low[p] = low[v]
+            if sp == 1:
+                root_children += 1
+            elif low[v] >= disc[p]:
+                flag[p] = 1
+    if root_children >= 2:
+        flag[0] = 1
+    return t
+
+
+@njit(cache=True)
 def _lockstep(occ: np.ndarray, px: int, py: int, starts: np.ndarray,
               budget: int, own: np.ndarray) -> int:
     """:func:`instances.config.lockstep_split` on ``occ`` (the same
@@ -575,7 +708,6 @@ class Occupancy:
         for c in cells:
             self.occ[c[0] - self.x0, c[1] - self.y0] = 1
         self.n = int(self.occ.sum())
-        self._anchor: Cell | None = cells[0] if cells else None
         self.version = 0
         self._cut: np.ndarray | None = None
         self._cut_version = -1
@@ -590,11 +722,14 @@ class Occupancy:
         self.dist = np.full((w, h), -1, dtype=np.int64)
         self.queue = np.empty(w * h, dtype=np.int64)
         self.parent = np.empty((w, h), dtype=np.int64)
-        self._stack: np.ndarray | None = None
         self._b1: np.ndarray | None = None
         self._b2: np.ndarray | None = None
         self._cut = None
         self._ops: np.ndarray | None = None  # move ops by box index
+        # the tiles numbered for the articulation pass (built on first
+        # use, then kept up to date by add/remove)
+        self._tid: np.ndarray | None = None
+        self._nt = 0
 
     def _fit(self, c: Cell) -> None:
         x, y = c[0] - self.x0, c[1] - self.y0
@@ -614,33 +749,45 @@ class Occupancy:
         self.occ[c[0] - self.x0, c[1] - self.y0] = 1
         self.n += 1
         self.version += 1
-        self._anchor = c
+        if self._tid is not None:
+            if self._nt == len(self._cells):
+                self._cells = np.concatenate([self._cells, self._cells])
+                self._nbr = np.concatenate([self._nbr, self._nbr])
+            self._nt = _compact_add(self._tid, self._cells, self._nbr,
+                                    self._nt, c[0] - self.x0, c[1] - self.y0)
 
     def remove(self, c: Cell) -> None:
         self.occ[c[0] - self.x0, c[1] - self.y0] = 0
         self.n -= 1
         self.version += 1
+        if self._tid is not None:
+            self._nt = _compact_remove(self._tid, self._cells, self._nbr,
+                                       self._nt, c[0] - self.x0,
+                                       c[1] - self.y0)
 
     def cut_mask(self) -> np.ndarray:
         """``uint8`` array over the box (index ``(x − x0, y − y0)``): 1 on
         the cut tiles (articulation points) of the mirrored tiles, which
         must be connected; the same set as
-        :func:`heuristics.local.cut_tiles`, compiled (cached until the
+        :func:`heuristics.local.cut_tiles` and :func:`_cut_mask`, by
+        :func:`_cut_compact` on the tiles numbered once and then kept
+        numbered through :meth:`add` and :meth:`remove` (cached until the
         next change; do not modify the returned array)."""
         if self._cut is not None and self._cut_version == self.version:
             return self._cut
         cut = np.zeros(self.occ.shape, dtype=np.uint8)
         if self.n > 2:
-            a = self._anchor
-            if a is None or not self.occ[a[0] - self.x0, a[1] - self.y0]:
-                i = int(np.argmax(self.occ))
-                a = (i // self.occ.shape[1] + self.x0,
-                     i % self.occ.shape[1] + self.y0)
-                self._anchor = a
-            if self._stack is None or len(self._stack) < 2 * self.n + 2:
-                self._stack = np.empty(2 * self.n + 64, dtype=np.int64)
-            _cut_mask(self.occ, a[0] - self.x0, a[1] - self.y0, self.dist,
-                      self.parent, self._stack, self.queue, cut)
+            if self._tid is None:
+                self._tid = np.full(self.occ.shape, -1, dtype=np.int32)
+                cap = 2 * self.n + 64
+                self._cells = np.empty((cap, 2), dtype=np.int32)
+                self._nbr = np.empty((cap, 4), dtype=np.int32)
+                self._nt = _compact_build(self.occ, self._tid, self._cells,
+                                          self._nbr)
+            flag = np.zeros(self._nt, dtype=np.uint8)
+            _cut_compact(self._nbr, self._nt, flag)
+            at = self._cells[:self._nt][flag == 1]
+            cut[at[:, 0], at[:, 1]] = 1
         self._cut = cut
         self._cut_version = self.version
         return cut

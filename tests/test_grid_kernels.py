@@ -270,3 +270,44 @@ def test_first_removable_is_the_first_non_cut_tile_in_order() -> None:
             occ.add(d)
         occ_stats += occ.select_stats
     assert occ_stats[0] > 100 and occ_stats[1] > 100
+
+
+def test_numbered_cut_pass_equals_the_grid_kernel() -> None:
+    """cut_mask (the articulation pass on tiles numbered once and kept
+    numbered through add/remove, the last number filling a gap) equals
+    the grid kernel _cut_mask after every one of many transfers, also
+    when a drop outside the box grows it (the numbering is rebuilt)."""
+    import numpy as np
+
+    from heuristics.grid_kernels import _cut_mask
+
+    rng = random.Random(23)
+    steps = grown = 0
+    for trial in range(40):
+        tiles = set(random_polyomino(rng.randint(3, 150), rng))
+        occ = Occupancy(tiles, margin=trial % 3)
+        for _ in range(30):
+            mask = occ.cut_mask()
+            a = next(iter(tiles))
+            ref = np.zeros(occ.occ.shape, dtype=np.uint8)
+            _cut_mask(occ.occ, a[0] - occ.x0, a[1] - occ.y0, occ.dist,
+                      occ.parent, np.empty(2 * len(tiles) + 64,
+                                           dtype=np.int64), occ.queue, ref)
+            assert np.array_equal(mask, ref), trial
+            steps += 1
+            cut = occ.cut_tiles()
+            t = rng.choice(sorted(tiles - cut))
+            tiles.discard(t)
+            occ.remove(t)
+            border = sorted({nb for c in tiles for nb in neighbours(c)}
+                            - tiles - {t})
+            d = rng.choice(border)
+            if rng.random() < 0.1:  # an arm out of the box
+                shape = occ.occ.shape
+                x = max(c[0] for c in tiles)
+                ys = [c[1] for c in tiles if c[0] == x]
+                d = (x + 1, ys[0])
+                grown += x + 1 - occ.x0 >= shape[0]
+            tiles.add(d)
+            occ.add(d)
+    assert steps == 1200 and grown > 5
