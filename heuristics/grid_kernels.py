@@ -488,9 +488,11 @@ def _compact_remove(tid: np.ndarray, cells: np.ndarray, nbr: np.ndarray,
 
 
 @njit(cache=True)
-def _cut_compact(nbr: np.ndarray, nt: int, flag: np.ndarray) -> int:
+def _cut_compact(nbr: np.ndarray, cells: np.ndarray, nt: int,
+                 cut: np.ndarray) -> int:
     """:func:`_cut_mask` on the numbering of :func:`_compact_build`: sets
-    ``flag[i] = 1`` on every cut tile of the tiles connected to tile 0
+    ``cut`` (over the box, all 0 on entry) to 1 on every cut tile of the
+    tiles connected to tile 0
     (iterative Hopcroft–Tarjan; the tree edge to the parent may count in
     ``low``, harmless for articulation points, whose test is
     ``low[child] ≥ disc[parent]``) and returns the number of tiles
@@ -536,9 +538,9 @@ def _cut_compact(nbr: np.ndarray, nt: int, flag: np.ndarray) -> int:
             if sp == 1:
                 root_children += 1
             elif low[v] >= disc[p]:
-                flag[p] = 1
+                cut[cells[p, 0], cells[p, 1]] = 1
     if root_children >= 2:
-        flag[0] = 1
+        cut[cells[0, 0], cells[0, 1]] = 1
     return t
 
 
@@ -784,10 +786,7 @@ class Occupancy:
                 self._nbr = np.empty((cap, 4), dtype=np.int32)
                 self._nt = _compact_build(self.occ, self._tid, self._cells,
                                           self._nbr)
-            flag = np.zeros(self._nt, dtype=np.uint8)
-            _cut_compact(self._nbr, self._nt, flag)
-            at = self._cells[:self._nt][flag == 1]
-            cut[at[:, 0], at[:, 1]] = 1
+            _cut_compact(self._nbr, self._cells, self._nt, cut)
         self._cut = cut
         self._cut_version = self.version
         return cut
