@@ -226,3 +226,88 @@ def test_walk_comparison_detects_a_wrong_tie_order() -> None:
         same += 1
         differ += w != _astar_walk(tiles, r, c, lambda t: (t[1], t[0]))
     assert same > 150 and differ > same // 4
+
+
+def test_first_removable_is_the_first_non_cut_tile_in_order() -> None:
+    """Occupancy.first_removable (ring test of the first tile, else the
+    articulation pass) returns the first tile of the (−w, y, x) order
+    that networkx does not call an articulation point, on polyominoes
+    that follow transfers, with many tied weights; both of its ways of
+    answering are exercised."""
+    import networkx as nx
+    import numpy as np
+
+    rng = random.Random(21)
+    occ_stats = np.zeros(2, dtype=np.int64)
+    for trial in range(150):
+        tiles = set(random_polyomino(rng.randint(1, 60), rng))
+        occ = Occupancy(tiles, margin=trial % 3)
+        for _ in range(5):
+            g = nx.Graph()
+            g.add_nodes_from(tiles)
+            g.add_edges_from((c, nb) for c in tiles for nb in neighbours(c)
+                             if nb in tiles)
+            cut = set(nx.articulation_points(g)) if len(tiles) > 2 \
+                else set()
+            cells = sorted(tiles)
+            rng.shuffle(cells)
+            cells = cells[:rng.randint(0, len(cells))]
+            w = np.array([float(rng.randint(0, 3)) for _ in cells])
+            order = sorted(range(len(cells)),
+                           key=lambda i: (-w[i], cells[i][1], cells[i][0]))
+            want = next((i for i in order if cells[i] not in cut), -1)
+            arr = np.array(cells, dtype=np.int64).reshape(-1, 2)
+            assert occ.first_removable(arr, w) == want, trial
+            movable = sorted(tiles - cut)
+            if len(tiles) < 2:
+                break
+            t = rng.choice(movable)
+            tiles.discard(t)
+            occ.remove(t)
+            d = rng.choice(sorted({nb for c in tiles for nb in neighbours(c)}
+                                  - tiles - {t}))
+            tiles.add(d)
+            occ.add(d)
+        occ_stats += occ.select_stats
+    assert occ_stats[0] > 100 and occ_stats[1] > 100
+
+
+def test_numbered_cut_pass_equals_the_grid_kernel() -> None:
+    """cut_mask (the articulation pass on tiles numbered once and kept
+    numbered through add/remove, the last number filling a gap) equals
+    the grid kernel _cut_mask after every one of many transfers, also
+    when a drop outside the box grows it (the numbering is rebuilt)."""
+    import numpy as np
+
+    from heuristics.grid_kernels import _cut_mask
+
+    rng = random.Random(23)
+    steps = grown = 0
+    for trial in range(40):
+        tiles = set(random_polyomino(rng.randint(3, 150), rng))
+        occ = Occupancy(tiles, margin=trial % 3)
+        for _ in range(30):
+            mask = occ.cut_mask()
+            a = next(iter(tiles))
+            ref = np.zeros(occ.occ.shape, dtype=np.uint8)
+            _cut_mask(occ.occ, a[0] - occ.x0, a[1] - occ.y0, occ.dist,
+                      occ.parent, np.empty(2 * len(tiles) + 64,
+                                           dtype=np.int64), occ.queue, ref)
+            assert np.array_equal(mask, ref), trial
+            steps += 1
+            cut = occ.cut_tiles()
+            t = rng.choice(sorted(tiles - cut))
+            tiles.discard(t)
+            occ.remove(t)
+            border = sorted({nb for c in tiles for nb in neighbours(c)}
+                            - tiles - {t})
+            d = rng.choice(border)
+            if rng.random() < 0.1:  # an arm out of the box
+                shape = occ.occ.shape
+                x = max(c[0] for c in tiles)
+                ys = [c[1] for c in tiles if c[0] == x]
+                d = (x + 1, ys[0])
+                grown += x + 1 - occ.x0 >= shape[0]
+            tiles.add(d)
+            occ.add(d)
+    assert steps == 1200 and grown > 5
