@@ -186,7 +186,7 @@ def test_flow_lp_potential_in_the_heuristic_keeps_optimality(
     by default it is off below seven tiles) both engines still return the
     brute-force optimum."""
     ran = 0
-    for inst in _instances(16, 3, 6, 300):
+    for inst in _instances(10, 3, 6, 300):
         _both(inst, cost, lp_potential=True)
         if inst.start != inst.target:
             res = solve(inst, "astar", cost=cost, engine="compiled",

@@ -623,7 +623,7 @@ def test_potential_set_below_cost_to_go_everywhere():
     rng = random.Random(43)
     checks = raised = 0
     costs = [None, *WEIGHTED.values()]
-    for k, inst in enumerate(sample(60, 43, 3, 5)):
+    for k, inst in enumerate(sample(40, 43, 3, 5)):
         cost = costs[k % len(costs)]
         table = brute.CostToGo(inst, cost=cost, extra=2)
         path = table.path()
@@ -645,7 +645,7 @@ def test_potential_set_below_cost_to_go_everywhere():
             assert v >= first - EPS
             raised += v > first + 1e-6
             checks += 1
-    assert checks > 200 and raised > 10, (checks, raised)
+    assert checks > 500 and raised > 100, (checks, raised)
 
 
 def test_time_limit_skips_only_the_expensive_bounds():
