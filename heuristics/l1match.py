@@ -78,6 +78,64 @@ def _decompose(Hp: int, flow: np.ndarray, row_node: np.ndarray,
 
 
 @njit(cache=True)
+def _raise_potentials(srcs, ns, excess, flow, pi, inside, off, dist, done,
+                      q, qh, qn, stats) -> bool:
+    """The primal–dual step both grid flows share: a Dijkstra (bucket
+    queue over the reduced costs 0, 1, 2) from the ``ns`` sources up to
+    the nearest sink (distance δ), then every potential raised by
+    ``min(dist, δ)``; ``dist`` and ``done`` are reset for the next call.
+    False if no sink is reachable."""
+    BIG = 1 << 60
+    A = inside.shape[0]
+    R = q.shape[1]
+    for t in range(3):
+        qh[t] = 0
+        qn[t] = 0
+    for s in range(ns):
+        q[0, s] = srcs[s]
+        dist[srcs[s]] = 0
+    qn[0] = ns
+    cur = 0
+    delta = -1
+    while True:
+        t = cur % 3
+        if qn[t] == 0:
+            if qn[0] + qn[1] + qn[2] == 0:
+                break
+            cur += 1
+            continue
+        a = q[t, qh[t]]
+        qh[t] = (qh[t] + 1) % R
+        qn[t] -= 1
+        if done[a] or dist[a] != cur:
+            continue
+        done[a] = True
+        stats[3] += 1
+        if excess[a] < 0:
+            delta = cur
+            break
+        for d in range(4):
+            b = a + off[d]
+            if not inside[b] or done[b]:
+                continue
+            rc = 0 if flow[b, (d + 2) % 4] > 0 else 1 + pi[a] - pi[b]
+            nd = cur + rc
+            if nd < dist[b]:
+                dist[b] = nd
+                t2 = nd % 3
+                q[t2, (qh[t2] + qn[t2]) % R] = b
+                qn[t2] += 1
+    if delta < 0:
+        return False
+    for a in range(A):
+        if inside[a]:
+            pi[a] += dist[a] if dist[a] < delta else delta
+        dist[a] = BIG
+        done[a] = False
+    return True
+
+
+@njit(cache=True)
 def _grid_flow(W: int, H: int, excess: np.ndarray, flow: np.ndarray,
                pi: np.ndarray, stats: np.ndarray) -> int:
     """Min-cost flow on the W×H grid (every arc costs 1, uncapacitated)
@@ -218,50 +276,9 @@ def _grid_flow(W: int, H: int, excess: np.ndarray, flow: np.ndarray,
         # the nearest sink (distance δ), potentials raised by min(d, δ)
         stats[0] += 1
         fresh = True
-        for t in range(3):
-            qh[t] = 0
-            qn[t] = 0
-        for s in range(ns):
-            q[0, s] = srcs[s]
-            dist[srcs[s]] = 0
-        qn[0] = ns
-        cur = 0
-        delta = -1
-        while True:
-            t = cur % 3
-            if qn[t] == 0:
-                if qn[0] + qn[1] + qn[2] == 0:
-                    break
-                cur += 1
-                continue
-            a = q[t, qh[t]]
-            qh[t] = (qh[t] + 1) % R
-            qn[t] -= 1
-            if done[a] or dist[a] != cur:
-                continue
-            done[a] = True
-            stats[3] += 1
-            if excess[a] < 0:
-                delta = cur
-                break
-            for d in range(4):
-                b = a + off[d]
-                if not inside[b] or done[b]:
-                    continue
-                rc = 0 if flow[b, (d + 2) % 4] > 0 else 1 + pi[a] - pi[b]
-                nd = cur + rc
-                if nd < dist[b]:
-                    dist[b] = nd
-                    t2 = nd % 3
-                    q[t2, (qh[t2] + qn[t2]) % R] = b
-                    qn[t2] += 1
-        if delta < 0:
+        if not _raise_potentials(srcs, ns, excess, flow, pi, inside, off,
+                                 dist, done, q, qh, qn, stats):
             return -1
-        for a in range(A):
-            if inside[a]:
-                pi[a] += dist[a] if dist[a] < delta else delta
-            dist[a] = BIG
-            done[a] = False
     return phases
 
 
@@ -385,50 +402,9 @@ def _grid_flow_dfs(W: int, H: int, excess: np.ndarray, flow: np.ndarray,
         # nearest sink (distance δ), potentials raised by min(d, δ)
         stats[0] += 1
         fresh = True
-        for t in range(3):
-            qh[t] = 0
-            qn[t] = 0
-        for s in range(ns):
-            q[0, s] = srcs[s]
-            dist[srcs[s]] = 0
-        qn[0] = ns
-        cur = 0
-        delta = -1
-        while True:
-            t = cur % 3
-            if qn[t] == 0:
-                if qn[0] + qn[1] + qn[2] == 0:
-                    break
-                cur += 1
-                continue
-            a = q[t, qh[t]]
-            qh[t] = (qh[t] + 1) % R
-            qn[t] -= 1
-            if done[a] or dist[a] != cur:
-                continue
-            done[a] = True
-            stats[3] += 1
-            if excess[a] < 0:
-                delta = cur
-                break
-            for d in range(4):
-                b = a + off[d]
-                if not inside[b] or done[b]:
-                    continue
-                rc = 0 if flow[b, (d + 2) % 4] > 0 else 1 + pi[a] - pi[b]
-                nd = cur + rc
-                if nd < dist[b]:
-                    dist[b] = nd
-                    t2 = nd % 3
-                    q[t2, (qh[t2] + qn[t2]) % R] = b
-                    qn[t2] += 1
-        if delta < 0:
+        if not _raise_potentials(srcs, ns, excess, flow, pi, inside, off,
+                                 dist, done, q, qh, qn, stats):
             return -1
-        for a in range(A):
-            if inside[a]:
-                pi[a] += dist[a] if dist[a] < delta else delta
-            dist[a] = BIG
-            done[a] = False
     return sweeps
 
 
