@@ -1033,7 +1033,10 @@ def astar(instance: Instance, *, cost: CostModel | None = None,
             instance, cost,
             None if b_end is None else max(0.0, b_end - time.perf_counter()),
             held)
-        extra = 0.0 if got is None else got
+        if got is None:  # the bounds raised: the heuristic's root stands
+            extra, extra_src = 0.0, None
+        else:
+            extra = got
     else:
         extra, extra_src = 0.0, None
     seed_cost = math.inf
