@@ -510,7 +510,7 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     out = reproduce(a.output, quick=a.quick, workers=a.workers,
                     scheduler=a.scheduler, progress=not a.no_progress,
                     limit=a.limit, tsp_time_limit=a.tsp_time_limit,
-                    portfolio_time=a.portfolio_time)
+                    portfolio_time=a.portfolio_time, skip=a.skip)
     print(f"figures and summary.md written to {out}", file=sys.stderr)
     return EXIT_OK
 
@@ -736,6 +736,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="seconds per portfolio run on the first 100 "
                          "instances per set and the small ones (default "
                          "10, quick 1)")
+    from experiments.reproduce import SKIPPABLE
+
+    rp.add_argument("--skip", nargs="+", default=[],
+                    choices=list(SKIPPABLE),
+                    help="studies to leave out (their section says so)")
     add_parallel(rp)
     rp.add_argument("-o", "--output", required=True, help="directory")
     rp.set_defaults(func=cmd_reproduce)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import statistics
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -327,14 +327,21 @@ def cost_model_study(rows: list[dict], path: Path,
 def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
               scheduler: str | None = None, progress: bool = True,
               limit: int | None = None, tsp_time_limit: float | None = None,
-              portfolio_time: float | None = None) -> Path:
+              portfolio_time: float | None = None,
+              skip: Collection[str] = ()) -> Path:
     """Run the study and write figures and ``summary.md`` to ``out_dir``.
 
     Results go to ``out_dir/results.jsonl`` (resumable: rerunning skips
     rows already there); ``portfolio`` rows (``portfolio_time`` s each,
-    default :data:`PORTFOLIO_TIME`, 1 s quick) to ``portfolio.jsonl``."""
+    default :data:`PORTFOLIO_TIME`, 1 s quick) to ``portfolio.jsonl``.
+    ``skip`` leaves out studies of :data:`SKIPPABLE` (not run, their
+    section says so; their rows, if any, stay for a later run)."""
     from experiments.runner import make_jobs, read_rows, run
 
+    bad = set(skip) - set(SKIPPABLE)
+    if bad:
+        raise ValueError(f"cannot skip {sorted(bad)}; skippable: "
+                         f"{', '.join(SKIPPABLE)}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if limit is None:
@@ -378,19 +385,38 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int = 0,
     cm = cost_model_study(rows, out / "cost_models.png")
     from experiments.study_obstacles import run_study, summary_lines
 
-    obst = run_study(out, quick=quick, workers=workers, scheduler=scheduler,
-                     progress=progress)
-    text = _summary(rows, fits, pair_fits, strat, bis, ratios, cm, quick)
+    if "obstacles" in skip:
+        obst_lines = _skipped("Obstacles", "obstacles")
+    else:
+        obst_lines = summary_lines(run_study(
+            out, quick=quick, workers=workers, scheduler=scheduler,
+            progress=progress))
+    text = _summary(rows, fits, pair_fits, strat, bis, ratios, cm, quick,
+                    limit)
     text += "\n".join(_tsp_lines(rows) + _portfolio_lines(port)
-                      + summary_lines(obst)) + "\n"
+                      + obst_lines) + "\n"
     from experiments.study_bille import reproduce_bille
 
-    text += reproduce_bille(sets, out, per_set=3 if quick
-                            else min(limit or 100, 100),
-                            planner_budget=3.0 if quick else None,
-                            progress=progress)
+    if "bille" in skip:
+        text += "\n".join(_skipped("Bill-E (gait-aware)", "bille")) + "\n"
+    else:
+        text += reproduce_bille(sets, out, per_set=3 if quick
+                                else min(limit or 100, 100),
+                                planner_budget=3.0 if quick else None,
+                                progress=progress)
     (out / "summary.md").write_text(text, encoding="utf-8")
     return out
+
+
+#: Studies ``reproduce(skip=...)`` / ``--skip`` can leave out (the
+#: Bill-E study runs in one process: ≈ 75 min for the full set).
+SKIPPABLE = ("obstacles", "bille")
+
+
+def _skipped(title: str, name: str) -> list[str]:
+    return ["", f"## {title}", "",
+            f"Not run in this reproduction (`--skip {name}`); rerun "
+            f"without it to add this section (finished rows are kept)."]
 
 
 def portfolio_study(rows: list[dict], port_rows: list[dict], path: Path
@@ -500,9 +526,13 @@ def _stats(vals: Sequence[float]) -> str:
             f" | {max(vals):.3f}")
 
 
-def _summary(rows, fits, pair_fits, strat, bis, ratios, cm, quick) -> str:
+def _summary(rows, fits, pair_fits, strat, bis, ratios, cm, quick,
+             limit=None) -> str:
     lines = ["# tilemover reproduction of the seed's simulation study", ""]
-    lines.append(f"Mode: {'quick (subset)' if quick else 'full'}. "
+    mode = "quick (subset)" if quick else "full"
+    if limit is not None:
+        mode += f", first {limit} instances per set"
+    lines.append(f"Mode: {mode}. "
                  "Unit costs unless stated. TSP = the paper's baseline "
                  "(L* − 2n, CP-SAT), not a lower bound.")
     lines += ["", "## Per set and algorithm", "",

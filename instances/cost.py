@@ -15,7 +15,8 @@ COUNTERS = ("move_empty", "move_loaded", "pickup", "dropoff")
 
 @dataclass(frozen=True)
 class CostModel:
-    """Weights of empty moves, loaded moves, pickups and dropoffs."""
+    """Weights of empty moves, loaded moves, pickups and dropoffs (stored as
+    floats)."""
 
     move_empty: float = 1.0
     move_loaded: float = 1.0
@@ -29,6 +30,11 @@ class CostModel:
                 raise ValueError(f"cost weight {name} must be a number")
             if not math.isfinite(w) or w < 0:
                 raise ValueError(f"cost weight {name} must be finite and >= 0")
+            # Always floats: ``CostModel(1, 2, 1, 1)`` equals
+            # ``CostModel(1.0, 2.0, 1.0, 1.0)`` and the compiled kernels
+            # that take the weights are compiled once, not once for ints
+            # and once for floats.
+            object.__setattr__(self, name, float(w))
 
     # ------------------------------------------------------------ presets
     @classmethod

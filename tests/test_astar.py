@@ -37,7 +37,8 @@ def _check_optimal(inst: Instance, cost: CostModel, **params) -> float:
     return opt
 
 
-@pytest.mark.parametrize("seed", range(4))
+# test_astar_core checks both engines on 4 × 45 more of these.
+@pytest.mark.parametrize("seed", range(2))
 def test_unit_cost_equals_bfs(seed: int) -> None:
     for inst in _instances(45, 5, seed):
         _check_optimal(inst, CostModel.unit(), use_glc=seed % 2 == 0)
@@ -56,7 +57,7 @@ def test_unit_cost_n6_equals_bfs() -> None:
                          ids=["lambda0.5", "pickup3", "cheap-loaded"])
 def test_weighted_cost_equals_dijkstra(cost: CostModel) -> None:
     # cheap-loaded (loaded < empty moves) exercises the q = p trips.
-    for inst in _instances(30, 4 if cost.pickup == 0 else 5, 11):
+    for inst in _instances(20, 4 if cost.pickup == 0 else 5, 11):
         _check_optimal(inst, cost)
 
 

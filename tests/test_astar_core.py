@@ -33,13 +33,19 @@ def _instances(count: int, nmin: int, nmax: int, seed: int
 def _both(inst: Instance, cost: CostModel, opt: float | None = None,
           **params) -> float:
     """Compiled == Python == BFS (optimal, with matching bounds)."""
+    return _both_result(inst, cost, opt, **params)[0]
+
+
+def _both_result(inst: Instance, cost: CostModel, opt: float | None = None,
+                 **params):
+    """:func:`_both`, also returning the compiled engine's result."""
     if opt is None:
         opt = bfs_optimum(inst, cost=cost, max_states=3_000_000)
     assert opt is not None
     res = solve(inst, "astar", cost=cost, engine="compiled", **params)
     if inst.start == inst.target:  # solved before any engine runs
         assert res.status is Status.OPTIMAL and res.cost == opt == 0
-        return opt
+        return opt, res
     assert res.meta["engine"] == "compiled", res.meta
     assert res.status is Status.OPTIMAL, (inst.to_dict(), res.meta)
     assert res.cost == pytest.approx(opt), inst.to_dict()
@@ -47,7 +53,7 @@ def _both(inst: Instance, cost: CostModel, opt: float | None = None,
     ref = solve(inst, "astar", cost=cost, engine="python", **params)
     assert ref.meta["engine"] == "python"
     assert ref.status is Status.OPTIMAL and ref.cost == pytest.approx(opt)
-    return opt
+    return opt, res
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -187,10 +193,8 @@ def test_flow_lp_potential_in_the_heuristic_keeps_optimality(
     brute-force optimum."""
     ran = 0
     for inst in _instances(10, 3, 6, 300):
-        _both(inst, cost, lp_potential=True)
+        _, res = _both_result(inst, cost, lp_potential=True)
         if inst.start != inst.target:
-            res = solve(inst, "astar", cost=cost, engine="compiled",
-                        lp_potential=True)
             ran += res.meta["potential"]
     assert ran >= 8, ran
 
@@ -290,10 +294,8 @@ def test_path_potentials_keep_optimality(cost: CostModel) -> None:
     proof) both engines still return the brute-force optimum."""
     ran = 0
     for inst in _instances(7, 4, 5, 800):
-        _both(inst, cost, lp_potential=True, path_potentials=4, warm=0)
+        _, res = _both_result(inst, cost, lp_potential=True,
+                              path_potentials=4, warm=0)
         if inst.start != inst.target:
-            res = solve(inst, "astar", cost=cost, engine="compiled",
-                        lp_potential=True, path_potentials=4, warm=0,
-                        time_limit=60)
             ran += res.meta["potentials"] > 1
     assert ran >= 3, ran

@@ -186,16 +186,15 @@ def test_api_shape_and_goal_state():
 def test_bounds_below_optimum_unit():
     """~200 random instances n = 2..5: all bounds ≤ OPT at the start, at
     states along an optimal path, along random walks, and at random states
-    of the cost-to-go table."""
+    of the cost-to-go table. (Every bound at the start, the first state
+    checked, so also their maximum, ``best_lower_bound``.)"""
     rng = random.Random(11)
     insts = sample(195, 1) + [i for i in special_instances()
                               if i.n <= 5]
     checks = 0
     for inst in insts:
         table = brute.CostToGo(inst, extra=3)
-        opt = table.start_value
         s0 = State.initial(inst)
-        assert best_lower_bound(inst) <= opt + EPS
         path = table.path()
         assert path[0] == s0 and path[-1].is_goal(inst)
         states = path[1:-1:2]

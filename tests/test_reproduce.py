@@ -33,3 +33,15 @@ def test_portfolio_section_compares_with_the_cheapest_paper_algorithm(
     assert (tmp_path / "portfolio.png").stat().st_size > 0
     text = "\n".join(_portfolio_lines(out))
     assert "| boxy | 2 |" in text and "2/2" in text
+
+
+def test_skip_names_are_checked_before_any_run(tmp_path):
+    import pytest
+
+    from experiments.reproduce import SKIPPABLE, _skipped, reproduce
+
+    with pytest.raises(ValueError, match="cannot skip"):
+        reproduce(tmp_path / "out", skip=["main"])
+    assert not (tmp_path / "out").exists()   # nothing written half-way
+    assert set(SKIPPABLE) == {"obstacles", "bille"}
+    assert "--skip bille" in "\n".join(_skipped("Bill-E", "bille"))
