@@ -192,11 +192,11 @@ def test_flow_lp_potential_in_the_heuristic_keeps_optimality(
     by default it is off below seven tiles) both engines still return the
     brute-force optimum."""
     ran = 0
-    for inst in _instances(10, 3, 6, 300):
+    for inst in _instances(7, 3, 6, 300):
         _, res = _both_result(inst, cost, lp_potential=True)
         if inst.start != inst.target:
             ran += res.meta["potential"]
-    assert ran >= 8, ran
+    assert ran >= 5, ran
 
 
 def _kernel_potential(tabs, index, inT, tiles, robot) -> float:

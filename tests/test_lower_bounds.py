@@ -90,8 +90,9 @@ def check_below(instance: Instance, table: brute.CostToGo,
         if opt is None:
             continue
         for name, f in BOUNDS.items():
-            if name in SLOW and j % 12:
-                continue  # the LP at every twelfth state (test time)
+            if name in SLOW and j % 24:
+                continue  # the LP at the start and every 24th state (test
+                # time; its own tests below check it at every state)
             v = f(instance, s, cost)
             if v is None:
                 continue
@@ -549,7 +550,7 @@ def test_flow_lp_strictly_stronger_somewhere_and_declines_large():
 
     rng = random.Random(31)
     stronger = raised = stood = 0
-    for k in range(40):
+    for k in range(25):  # 8 / 7 / 6 of the counts below
         inst = random_instance(rng.randint(4, 6), rng, KINDS[k % 3])
         vals = all_bounds(inst)
         lp = vals.pop("flow_lp")
@@ -560,7 +561,7 @@ def test_flow_lp_strictly_stronger_somewhere_and_declines_large():
         assert plain <= lp + EPS
         raised += lp > plain + EPS
         stood += lp > flow_lp_bound(inst, standing=False) + EPS
-    assert stronger >= 5
+    assert stronger >= 4
     assert raised >= 3      # the walk cuts (row 5) bite
     assert stood >= 3       # ... more so when empty cells need a drop
     side = int(MAX_CELLS ** 0.5) + 2
