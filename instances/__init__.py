@@ -21,14 +21,15 @@ from instances.io import (
     write_schedule,
 )
 from instances.result import Result, Status
-from instances.schedule import Op, Schedule
+from instances.schedule import Op, Schedule, TripProfile, trip_profile
 from instances.verify import Verdict, VerificationError, check, verify
 
 __all__ = [
     "Cell", "CostModel", "Instance", "InstanceError", "Op", "Result",
-    "Schedule", "Status", "Verdict", "VerificationError",
+    "Schedule", "Status", "TripProfile", "Verdict", "VerificationError",
     "articulation_points", "check", "components", "default_robot",
     "is_connected", "is_two_scaled", "manhattan", "neighbours",
     "read_instance", "read_instances", "read_schedule", "removable_tiles",
-    "verify", "write_instance", "write_instances", "write_schedule",
+    "trip_profile", "verify", "write_instance", "write_instances",
+    "write_schedule",
 ]
