@@ -33,7 +33,7 @@ def test_hand_made_schedule():
 
 def test_agrees_with_the_verifier_on_solver_schedules():
     rng = random.Random(7)
-    for k in range(12):
+    for _k in range(12):
         inst = random_instance(rng.randint(4, 12), rng)
         for alg in ("ch2c", "glc"):
             res = solve(inst, alg)
