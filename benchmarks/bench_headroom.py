@@ -29,15 +29,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from bench_astar import KINDS, instances
 
+from instances.result import Result
 from solvers.registry import solve
 
 PAPER = (("ch2c", {}), ("mwpm", {"fallback": "glc"}), ("glc", {}))
 
 
+def cheapest(inst, runs=PAPER) -> Result | None:
+    """The cheapest run with a (verified) schedule among ``runs``
+    (``(algorithm, params)`` pairs), or ``None``."""
+    done = [r for r in (solve(inst, a, **p) for a, p in runs)
+            if r.cost is not None and r.schedule is not None]
+    return min(done, key=lambda r: r.cost, default=None)
+
+
 def paper_best(inst) -> float | None:
-    costs = [r.cost for r in (solve(inst, a, **p) for a, p in PAPER)
-             if r.cost is not None and r.schedule is not None]
-    return min(costs) if costs else None
+    best = cheapest(inst)
+    return None if best is None else best.cost
 
 
 def main(argv: list[str] | None = None) -> None:

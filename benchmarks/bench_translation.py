@@ -29,13 +29,16 @@ import statistics
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from bench_headroom import cheapest
 
 from instances.instance import Instance
 from lower_bounds import best_lower_bound, l1_matching_bound
 from solvers.registry import solve
 
-PAPER = ("ch2c", "mwpm", "glc")
+PAPER = (("ch2c", {}), ("mwpm", {}), ("glc", {}))
 
 
 def block(w: int, h: int, dx: int = 0) -> frozenset:
@@ -79,9 +82,7 @@ def main(argv: list[str] | None = None) -> None:
                     print(f"| {fam} | {spec} | {w * h} | {d} | – | – | "
                           f"{opt.status.value} | | | | |", flush=True)
                     continue
-                paper = [r for r in (solve(inst, a) for a in PAPER)
-                         if r.cost is not None and r.schedule is not None]
-                pb = min(paper, key=lambda r: r.cost)
+                pb = cheapest(inst, PAPER)
                 m = l1_matching_bound(inst)
                 prof = opt.schedule.profile()
                 ratios.setdefault(fam, []).append(pb.cost / opt.cost)
