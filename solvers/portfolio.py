@@ -11,9 +11,10 @@ algorithms whenever they finish within the limit.
 
 Phase 2 improves the incumbent with the neighbourhoods of
 :mod:`solvers.neighbourhoods` (compaction, relay merging, re-assignment,
-re-sequencing, destroy-and-repair with GLC/MWPMexpand/CH2C on windows)
-and the exact-A* windows of :func:`solvers.lns.improve`, picked at random
-(seeded) with odds proportional to each one's recent gain per second.
+re-sequencing, trip splitting, destroy-and-repair with GLC/MWPMexpand/CH2C
+on windows) and the exact-A* windows of :func:`solvers.lns.improve`,
+picked at random (seeded) so that each one's share of the time follows
+its recent gain per second.
 Every accepted change is verified (segment replay); the final schedule is
 replayed whole and, should that ever fail, the last fully verified
 schedule is returned.
@@ -40,8 +41,8 @@ from solvers import neighbourhoods as nb
 from solvers.lns import improve
 
 _EPS = 1e-9
-NEIGHBOURHOODS = ("compact", "relay", "reassign", "resequence", "repair",
-                  "windows")
+NEIGHBOURHOODS = ("compact", "relay", "reassign", "resequence", "split",
+                  "repair", "windows")
 _BASES = ("target-top", "mid", "start-bottom")
 
 
@@ -180,7 +181,7 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
               neighbourhoods: tuple[str, ...] | str = NEIGHBOURHOODS,
               max_rounds: int | None = None, window_max_n: int = 400,
               exact_max_n: int = 12, exact_share: float = 0.3,
-              **params: Any) -> Result:
+              threshold: float = 2.0, **params: Any) -> Result:
     """The paper's algorithms, then local search (module docstring).
 
     Parameters
@@ -216,6 +217,11 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
         Up to ``exact_max_n`` tiles, exact A* on the whole instance (from
         the incumbent) first, for ``exact_share`` of the limit; a proof
         ends the run (``optimal``).
+    threshold : float
+        Threshold acceptance: a change may cost up to ``threshold`` × the
+        mean of the cost model's four weights more than it saves, this
+        slack falling linearly to 0 over the search (0: plain descent).
+        The best schedule seen is returned.
 
     Returns
     -------
@@ -223,8 +229,10 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
         ``feasible`` (``optimal`` when the cost meets the lower bound) with
         the best verified schedule; ``failed`` when no paper algorithm gave
         one. ``meta``: ``paper`` (per-run rows), ``paper_best``,
-        ``start_cost``, per-neighbourhood ``tries``/``wins``/``gain``,
-        ``rounds``, ``certified_ratio`` (cost ÷ lower bound).
+        ``start_cost``, per-neighbourhood ``tries``/``wins``/``gain``
+        (``wins`` counts accepted changes, uphill ones under threshold
+        acceptance included; ``gain`` is their net saving, so it can be
+        negative), ``rounds``, ``certified_ratio`` (cost ÷ lower bound).
     """
     if params:
         raise ValueError(f"unknown portfolio parameter(s) {sorted(params)}")
@@ -245,7 +253,7 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
            "variant_share": variant_share, "run_share": run_share,
            "neighbourhoods": list(neighbourhoods), "max_rounds": max_rounds,
            "window_max_n": window_max_n, "exact_max_n": exact_max_n,
-           "exact_share": exact_share}
+           "exact_share": exact_share, "threshold": threshold}
     rows, best, best_cost, t_verify = _paper_runs(
         instance, cost, deadline, t0, limit, variant_share, run_share, now)
     paper = [r["cost"] for r in rows
@@ -282,9 +290,15 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
              if x != "windows" or instance.n <= window_max_n]
     # Selection by gain per second: score = (G + g0) / (T + t0) with G,
     # T the (decaying) gain and seconds of a neighbourhood so far; g0, t0
-    # are priors that keep every neighbourhood alive.
+    # are priors that keep every neighbourhood alive. A neighbourhood is
+    # picked with odds score / (its mean seconds per call), so that each
+    # one's share of the *time* follows its score (a 3 s window slice and
+    # a 0.02 s resequence pass with equal odds would give the windows
+    # 99 % of the time whatever they gain).
     g_sum = dict.fromkeys(names, 0.0)
     t_sum = dict.fromkeys(names, 0.0)
+    calls = dict.fromkeys(names, 0)
+    t_all = dict.fromkeys(names, 0.0)
     g0, t0_prior = 1e-3 * best_cost, 0.2
     rounds = 0
     spent: dict[str, float] = {}
@@ -294,13 +308,27 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
     if "compact" in names and now() + reserve < stop:
         nb.compact(ts, rng)
     t_compact = now() - t_c  # about one whole-schedule segment move
+    # Threshold acceptance: a change may cost up to ``slack`` more, the
+    # slack falling linearly to 0 over the search (the last part is plain
+    # descent); the best trips seen are kept, and the search returns to
+    # them after a tenth of the search without a new best.
+    slack0 = threshold * (cost.move_empty + cost.move_loaded + cost.pickup
+                          + cost.dropoff) / 4.0
+    p2_t0, p2_span = now(), max(stop - now(), 1e-9)
+    best_total, snap = ts.total(), list(ts.trips)
+    start_total = best_total
+    last_best_t, last_best_round = p2_t0, 0
     while now() < stop and names:
-        if lb is not None and ts.total() <= lb + _EPS:
+        if lb is not None and best_total <= lb + _EPS:
             break
         if max_rounds is not None and rounds >= max_rounds:
             break
-        pick = rng.choices(names, [(g_sum[x] + g0) / (t_sum[x] + t0_prior)
-                                   for x in names])[0]
+        frac = (rounds / max_rounds if max_rounds
+                else (now() - p2_t0) / p2_span)
+        ts.slack = slack0 * max(0.0, 1.0 - frac)
+        pick = rng.choices(names, [
+            (g_sum[x] + g0) / (t_sum[x] + t0_prior)
+            / ((t_all[x] + 0.1) / (calls[x] + 1)) for x in names])[0]
         if pick == "compact" and now() + 2 * t_compact > stop:
             continue
         before = ts.total()
@@ -313,6 +341,8 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
             nb.reassign(ts, rng)
         elif pick == "resequence":
             nb.resequence(ts, rng)
+        elif pick == "split":
+            nb.split(ts, rng)
         elif pick == "repair":
             nb.repair(ts, rng, planners,
                       time_limit=max(0.05, min(1.0, stop - now())))
@@ -324,12 +354,24 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
         for x in names:  # old gains count less and less
             g_sum[x] *= 0.97
             t_sum[x] *= 0.97
-        g_sum[pick] += gained
+        g_sum[pick] += max(gained, 0.0)
         # with max_rounds (reproducible runs) a call counts as 0.1 s
         # instead of its measured time, so the choices depend on the seed
         t_sum[pick] += dt if max_rounds is None else 0.1
+        calls[pick] += 1
+        t_all[pick] += dt if max_rounds is None else 0.1
         rounds += 1
-    if ts.gain:  # something was accepted: replay the whole schedule
+        total = ts.total()
+        if total < best_total - _EPS:
+            best_total, snap = total, list(ts.trips)
+            last_best_t, last_best_round = now(), rounds
+        elif slack0 > 0 and (
+                rounds - last_best_round > max(5, (max_rounds or 0) // 10)
+                if max_rounds else now() - last_best_t > 0.1 * p2_span):
+            ts.trips = list(snap)  # back to the best
+            last_best_t, last_best_round = now(), rounds
+    ts.trips = snap
+    if best_total < start_total - _EPS:  # replay the whole schedule
         cand = ts.schedule()
         v = verify(instance, cand, cost)
         if v.ok and v.cost <= verified_cost + _EPS:

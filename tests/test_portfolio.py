@@ -174,12 +174,40 @@ def test_accepted_moves_keep_the_schedule_valid() -> None:
         inst = random_instance(rng.randint(10, 30), rng, KINDS[k % 3])
         ts = nb.TripSchedule(inst, solve(inst, "ch2c").schedule,
                              CostModel.unit())
-        for move in (nb.relay, nb.reassign, nb.resequence, nb.compact):
+        for move in (nb.relay, nb.reassign, nb.resequence, nb.split,
+                     nb.compact):
             before = ts.total()
             move(ts, rng)
             assert ts.total() <= before
             v = verify(inst, ts.schedule())
             assert v.ok and abs(v.cost - ts.total()) < 1e-9
+        ts.slack = 2.0  # threshold acceptance: uphill changes allowed
+        for move in (nb.split, nb.relay, nb.resequence):
+            before, tries = ts.total(), ts.stats.get(move.__name__, [0, 0])
+            wins = tries[1]
+            move(ts, rng)
+            won = ts.stats[move.__name__][1] - wins
+            assert ts.total() < before + 2.0 * max(won, 1)
+            v = verify(inst, ts.schedule())
+            assert v.ok and abs(v.cost - ts.total()) < 1e-9
+
+
+def test_split_pays_on_paper_schedules() -> None:
+    """Cutting trips in two (a relay introduced) finds savings on GLC
+    schedules that have long carries."""
+    rng = random.Random(139)
+    wins = gain = 0.0
+    for k in range(4):
+        inst = random_instance(rng.randint(20, 30), rng, KINDS[k % 3])
+        ts = nb.TripSchedule(inst, solve(inst, "glc").schedule,
+                             CostModel.unit())
+        before = ts.total()
+        for _ in range(5):
+            nb.split(ts, rng)
+        assert verify(inst, ts.schedule()).cost == ts.total() <= before
+        wins += ts.stats["split"][1]
+        gain += before - ts.total()
+    assert wins >= 2 and gain > 0
 
 
 def test_cli_and_runner(tmp_path, capsys) -> None:
