@@ -23,11 +23,14 @@ Usage::
         --time-limit 10
     python benchmarks/bench_portfolio.py --mode curve --sizes 50,200 \\
         --limits 1,3,10,30
+    python benchmarks/bench_portfolio.py --mode sets --count 30 \\
+        --sets boxy,overlapping --params '{"threshold": 0}'   # ablation
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import sys
 import time
@@ -43,9 +46,13 @@ DATA = Path(__file__).resolve().parents[1] / "instances" / "data"
 SETS = ("boxy", "snakey", "overlapping", "bisector")
 
 
+#: Extra portfolio parameters (``--params``), e.g. ``{"threshold": 0}``.
+PARAMS: dict = {}
+
+
 def _run(inst, limit: float, seed: int = 0) -> dict:
     t = time.perf_counter()
-    r = solve(inst, "portfolio", time_limit=limit, seed=seed)
+    r = solve(inst, "portfolio", time_limit=limit, seed=seed, **PARAMS)
     wall = time.perf_counter() - t
     m = r.meta
     return {"name": inst.name, "n": inst.n, "cost": r.cost,
@@ -140,7 +147,10 @@ def main() -> None:
     ap.add_argument("--limits", default="1,3,10,30")
     ap.add_argument("--per-size", type=int, default=1)
     ap.add_argument("--sets", default=",".join(SETS))
+    ap.add_argument("--params", default="{}",
+                    help="JSON object of portfolio parameters (ablations)")
     a = ap.parse_args()
+    PARAMS.update(json.loads(a.params))
     if a.mode == "sets":
         mode_sets(a.count, a.time_limit, tuple(a.sets.split(",")))
     elif a.mode == "small":

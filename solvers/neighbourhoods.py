@@ -23,9 +23,10 @@ Neighbourhoods (each returns whether it improved the incumbent):
   cells): the same tiles end in the same cells, matched differently;
 - :func:`resequence`: a trip moved a few places earlier or later;
 - :func:`split`: a tile carried ``u → w`` is dropped on a cell ``x`` next
-  to its loaded walk and carried ``x → w`` a few trips later (a relay
-  introduced: the inverse of :func:`relay`; on the stored best-known
-  schedules of n = 35–90 it found 2–6 % that the other moves did not);
+  to its loaded walk (or to a later trip's walk) and carried ``x → w`` a
+  few trips later (a relay introduced: the inverse of :func:`relay`; on
+  the stored best-known schedules of n = 35–98 it alone found 0–7 % in
+  8 s where the other moves found 0–1 %);
 - :func:`repair`: a window ``C_i → C_j`` re-planned by GLC, MWPMexpand or
   CH2C from ``r_i`` (destroy and repair).
 """
@@ -306,26 +307,40 @@ def resequence(ts: TripSchedule, rng: random.Random, span: int = 6,
 def split(ts: TripSchedule, rng: random.Random, span: int = 8,
           tries: int = 30, min_loaded: int = 3) -> bool:
     """Random trips ``u → w`` with at least ``min_loaded`` loaded moves
-    are cut in two: ``u → x`` with ``x`` a neighbour of a random cell of
-    the loaded walk, and ``x → w`` inserted at a random place among the
-    next ``span`` trips."""
+    are cut in two, ``u → x`` now and ``x → w`` later. Half of the tries
+    take ``x`` next to a random cell of the trip's own loaded walk and put
+    ``x → w`` at a random place among the next ``span`` trips; the other
+    half take ``x`` next to a random cell of the walk of one of the next
+    ``span`` trips (where the robot passes anyway) and put ``x → w`` just
+    before or after that trip."""
     improved = False
     for _ in range(tries):
         m = len(ts.trips)
-        if m < 1 or ts.out_of_time():
+        if m < 2 or ts.out_of_time():
             break
-        i = rng.randrange(m)
+        i = rng.randrange(m - 1)
         t = ts.trips[i]
         if len(t.loaded) < min_loaded:
             continue
-        c = t.loaded[rng.randrange(len(t.loaded))]
+        if rng.random() < 0.5:
+            c = t.loaded[rng.randrange(len(t.loaded))]
+            k = min(m, i + 1 + rng.randint(0, span))
+            pos = None
+        else:
+            k2 = min(m - 1, i + 1 + rng.randint(0, span))
+            walk = ts.trips[k2].empty + ts.trips[k2].loaded
+            if not walk:
+                continue
+            c = walk[rng.randrange(len(walk))]
+            k = k2 + 1
+            pos = k2 - i + rng.randint(0, 1)
         x = rng.choice(neighbours(c))
         if x in (t.p, t.q):
             continue
-        k = min(m, i + 1 + rng.randint(0, span))
         pairs = ts.pairs(i, k)
         pairs[0] = (t.p, x)
-        pairs.insert(rng.randint(1, len(pairs)), (x, t.q))
+        pairs.insert(rng.randint(1, len(pairs)) if pos is None else pos,
+                     (x, t.q))
         if ts.try_segment(i, k, pairs, "split"):
             improved = True
     return improved
