@@ -256,16 +256,23 @@ def _relay_pairs(ts: TripSchedule, max_span: int) -> list[tuple[int, int]]:
     return out
 
 
+def _random_trips(ts: TripSchedule, rng: random.Random, tries: int):
+    """Up to ``tries`` times ``(m, i)``: the number of trips and a random
+    trip index below ``m − 1``; stops early when fewer than two trips are
+    left or the time is up."""
+    for _ in range(tries):
+        m = len(ts.trips)
+        if m < 2 or ts.out_of_time():
+            return
+        yield m, rng.randrange(m - 1)
+
+
 def reassign(ts: TripSchedule, rng: random.Random, span: int = 12,
              tries: int = 30) -> bool:
     """Random pairs of trips ``i < j`` (at most ``span`` apart) swap their
     dropoff cells or their pickup cells."""
     improved = False
-    for _ in range(tries):
-        m = len(ts.trips)
-        if m < 2 or ts.out_of_time():
-            break
-        i = rng.randrange(m - 1)
+    for m, i in _random_trips(ts, rng, tries):
         j = min(m - 1, i + rng.randint(1, span))
         pairs = ts.pairs(i, j + 1)
         (p1, q1), (p2, q2) = pairs[0], pairs[-1]
@@ -314,11 +321,7 @@ def split(ts: TripSchedule, rng: random.Random, span: int = 8,
     ``span`` trips (where the robot passes anyway) and put ``x → w`` just
     before or after that trip."""
     improved = False
-    for _ in range(tries):
-        m = len(ts.trips)
-        if m < 2 or ts.out_of_time():
-            break
-        i = rng.randrange(m - 1)
+    for m, i in _random_trips(ts, rng, tries):
         t = ts.trips[i]
         if len(t.loaded) < min_loaded:
             continue

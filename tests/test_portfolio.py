@@ -79,8 +79,13 @@ def test_time_limit_holds_with_windows() -> None:
     inst = generate_one("bisector", 3, 0, tiles=120)
     # Import (and compile) every piece first: the limit is the run's,
     # not the seconds Python needs to load numba and scipy the first time.
-    solve(generate_one("bisector", 3, 0, tiles=12), "portfolio",
-          time_limit=1)
+    # With a cold numba cache (any source edit) a run that compiles a
+    # kernel skips what comes later for lack of time, so the next run
+    # compiles that: warm up on the timed instance itself until a run
+    # holds its limit (at most 4 runs).
+    for _ in range(4):
+        if solve(inst, "portfolio", time_limit=3).runtime_s <= 3 + 0.5:
+            break
     res = solve(inst, "portfolio", time_limit=3)
     assert res.runtime_s <= 3 + 1.0
     assert res.schedule is not None
