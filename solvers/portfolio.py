@@ -316,7 +316,7 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
                           + cost.dropoff) / 4.0
     p2_t0, p2_span = now(), max(stop - now(), 1e-9)
     best_total, snap = ts.total(), list(ts.trips)
-    start_total = best_total
+    start_total = verified_cost  # before the first compaction
     last_best_t, last_best_round = p2_t0, 0
     while now() < stop and names:
         if lb is not None and best_total <= lb + _EPS:
