@@ -298,7 +298,7 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
     g_sum = dict.fromkeys(names, 0.0)
     t_sum = dict.fromkeys(names, 0.0)
     calls = dict.fromkeys(names, 0)
-    t_all = dict.fromkeys(names, 0.0)
+    t_all = dict.fromkeys(names, 0.0)  # seconds as counted (see below)
     g0, t0_prior = 1e-3 * best_cost, 0.2
     rounds = 0
     spent: dict[str, float] = {}
@@ -349,25 +349,28 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
         elif pick == "windows":
             _windows(ts, rng, stop, now, slice_s=max(1.0, 0.1 * limit))
         dt = now() - t_pick
-        gained = before - ts.total()
+        total = ts.total()
         spent[pick] = spent.get(pick, 0.0) + dt
         for x in names:  # old gains count less and less
             g_sum[x] *= 0.97
             t_sum[x] *= 0.97
-        g_sum[pick] += max(gained, 0.0)
+        g_sum[pick] += max(before - total, 0.0)
         # with max_rounds (reproducible runs) a call counts as 0.1 s
         # instead of its measured time, so the choices depend on the seed
-        t_sum[pick] += dt if max_rounds is None else 0.1
+        counted = dt if max_rounds is None else 0.1
+        t_sum[pick] += counted
+        t_all[pick] += counted
         calls[pick] += 1
-        t_all[pick] += dt if max_rounds is None else 0.1
         rounds += 1
-        total = ts.total()
         if total < best_total - _EPS:
             best_total, snap = total, list(ts.trips)
             last_best_t, last_best_round = now(), rounds
-        elif slack0 > 0 and (
-                rounds - last_best_round > max(5, (max_rounds or 0) // 10)
-                if max_rounds else now() - last_best_t > 0.1 * p2_span):
+            continue
+        if max_rounds:
+            stale = rounds - last_best_round > max(5, max_rounds // 10)
+        else:
+            stale = now() - last_best_t > 0.1 * p2_span
+        if slack0 > 0 and stale:
             ts.trips = list(snap)  # back to the best
             last_best_t, last_best_round = now(), rounds
     ts.trips = snap

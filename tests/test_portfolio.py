@@ -188,8 +188,8 @@ def test_accepted_moves_keep_the_schedule_valid() -> None:
             assert v.ok and abs(v.cost - ts.total()) < 1e-9
         ts.slack = 2.0  # threshold acceptance: uphill changes allowed
         for move in (nb.split, nb.relay, nb.resequence):
-            before, tries = ts.total(), ts.stats.get(move.__name__, [0, 0])
-            wins = tries[1]
+            before = ts.total()
+            wins = ts.stats.get(move.__name__, [0, 0])[1]
             move(ts, rng)
             won = ts.stats[move.__name__][1] - wins
             assert ts.total() < before + 2.0 * max(won, 1)
