@@ -143,6 +143,24 @@ class Instance:
             raise InstanceError("bille feet must be on adjacent tiles")
         return {"back": back, "front": front}
 
+    @classmethod
+    def unchecked(cls, start: frozenset[Cell], target: frozenset[Cell],
+                  robot: Cell, *, name: str = "",
+                  obstacles: frozenset[Cell] = frozenset()) -> Instance:
+        """An instance built without the checks of construction, for
+        callers that hold two configurations of a schedule the verifier
+        accepted (both connected, the robot on a tile of the first), such
+        as the segment replays of :mod:`solvers.neighbourhoods` (on 1,000
+        tiles the checks cost ten times the replay). Input from outside
+        must be constructed normally."""
+        self = object.__new__(cls)
+        for key, value in (("start", start), ("target", target),
+                           ("robot", robot), ("name", name),
+                           ("obstacles", obstacles), ("meta", {}),
+                           ("bille", None)):
+            object.__setattr__(self, key, value)
+        return self
+
     # ------------------------------------------------------------ views
     @property
     def n(self) -> int:

@@ -4,7 +4,7 @@
 pickup cell, loaded walk, dropoff cell). Every neighbourhood proposes new
 ``(p, q)`` trips for a segment ``[i, j)`` that leave the same
 configuration ``C_j`` behind; :meth:`TripSchedule.try_segment` plans their
-walks with :func:`solvers.walk_plan.plan_walks` (cheapest stands, ending
+walks with :func:`solvers.walk_plan.plan` (cheapest stands, ending
 on the stand of trip ``j``), keeps the change only when it is strictly
 cheaper under the cost model **and** the segment, as the sub-instance
 ``C_i → C_j`` from ``r_i``, passes :func:`instances.verify.verify`
@@ -43,7 +43,7 @@ from instances.geometry import Cell, neighbours
 from instances.instance import Instance, InstanceError
 from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
 from instances.verify import verify
-from solvers.walk_plan import plan_walks
+from solvers.walk_plan import plan
 
 _EPS = 1e-9
 
@@ -98,6 +98,7 @@ class TripSchedule:
                  cost: CostModel):
         self.inst = instance
         self.cost = cost
+        self._ck: list[frozenset[Cell]] = []  # tiles before trip k·_K
         self.trips = to_trips(schedule)
         self.stats: dict[str, list[int]] = {}  # name -> [tries, wins]
         self.gain: dict[str, float] = {}
@@ -123,12 +124,37 @@ class TripSchedule:
         return Schedule(self.inst.robot, tuple(to_ops(self.trips)))
 
     # ---------------------------------------------------------- states
+    #: stride of the stored states (tiles before every ``_K``-th trip)
+    _K = 16
+
+    @property
+    def trips(self) -> list[Trip]:
+        return self._trips
+
+    @trips.setter
+    def trips(self, trips: list[Trip]) -> None:
+        self._trips = trips
+        self._ck = []
+
+    def _changed(self, i: int) -> None:
+        """Trips from ``i`` on were replaced: drop the stored states
+        after ``i``."""
+        del self._ck[i // self._K + 1:]
+
     def state(self, i: int) -> tuple[set[Cell], Cell]:
-        """Tiles and robot cell before trip ``i``."""
-        tiles = set(self.inst.start)
-        for t in self.trips[:i]:
+        """Tiles and robot cell before trip ``i`` (from the nearest stored
+        state at or before ``i``)."""
+        ck, K, trips = self._ck, self._K, self._trips
+        if not ck:
+            ck.append(frozenset(self.inst.start))
+        k = min(i // K, len(ck) - 1)
+        tiles = set(ck[k])
+        for a in range(k * K, i):
+            t = trips[a]
             tiles.discard(t.p)
             tiles.add(t.q)
+            if (a + 1) % K == 0 and (a + 1) // K == len(ck):
+                ck.append(frozenset(tiles))
         return tiles, self.robot_before(i)
 
     def robot_before(self, i: int) -> Cell:
@@ -153,48 +179,53 @@ class TripSchedule:
         st = self.stats.setdefault(name, [0, 0])
         st[0] += 1
         tiles_i, r_i = state if state is not None else self.state(i)
+        # every pickup on a tile, every dropoff on a free cell, and the
+        # same configuration after the segment (connectivity is the
+        # verifier's)
         tiles_j = set(tiles_i)
-        for t in self.trips[i:j]:
-            tiles_j.discard(t.p)
-            tiles_j.add(t.q)
-        check = set(tiles_i)
         for p, q in pairs:
-            if p not in check or q in check:
+            if p not in tiles_j or q in tiles_j:
                 return False
-            check.discard(p)
-            check.add(q)
-        if check != tiles_j:
+            tiles_j.discard(p)
+            tiles_j.add(q)
+        if tiles_j != self.state(j)[0]:
             return False
         tail = self.stand(j) if j < len(self.trips) else None
         c = self.cost
-        ops = plan_walks(tiles_i, r_i, pairs, w_empty=c.move_empty,
-                         w_loaded=c.move_loaded, tail=tail,
-                         obstacles=self.inst.obstacles)
-        if ops is None:
+        wp = plan(tiles_i, r_i, pairs, w_empty=c.move_empty,
+                  w_loaded=c.move_loaded, tail=tail,
+                  obstacles=self.inst.obstacles)
+        if wp is None:
             return False
+        old_cost = sum(self.trip_cost(t) for t in self.trips[i:j])
+        if tail is not None:
+            old_cost += c.move_empty * len(self.trips[j].empty)
+        new_cost = wp.walk_cost + (c.pickup + c.dropoff) * len(pairs)
+        if new_cost >= old_cost + self.slack - _EPS:
+            return False
+        ops = wp.ops()
         new = trips_from_ops(ops)
         k = len(ops)
         while k > 0 and ops[k - 1].kind == MOVE:
             k -= 1
         walk_in = tuple(op.cell for op in ops[k:])
-        old_cost = sum(self.trip_cost(t) for t in self.trips[i:j])
         new_cost = sum(self.trip_cost(t) for t in new)
         if tail is not None:
-            old_cost += c.move_empty * len(self.trips[j].empty)
             new_cost += c.move_empty * len(walk_in)
-        if new_cost >= old_cost + self.slack - _EPS:
+        if new_cost >= old_cost + self.slack - _EPS:  # (not expected)
             return False
-        try:
-            sub = Instance(frozenset(tiles_i), frozenset(tiles_j), r_i,
-                           name="segment", obstacles=self.inst.obstacles)
-        except InstanceError:
-            return False
+        # C_i and C_j are states of the verified incumbent: no need to
+        # check them again as an instance
+        sub = Instance.unchecked(frozenset(tiles_i), frozenset(tiles_j), r_i,
+                                 name="segment",
+                                 obstacles=self.inst.obstacles)
         if not verify(sub, Schedule(r_i, tuple(ops)), self.cost).ok:
             return False
         if tail is not None:
             nxt = self.trips[j]
             self.trips[j] = Trip(walk_in, nxt.p, nxt.loaded, nxt.q)
         self.trips[i:j] = new
+        self._changed(i)
         st[1] += 1
         self.gain[name] = self.gain.get(name, 0.0) + old_cost - new_cost
         return True

@@ -112,12 +112,13 @@ def _path(occ, sx, sy, tx, ty, dist, parent, queue, out, pos):
 
 
 @njit(cache=True)
-def _plan(occ, blocked, rx, ry, trips, tail_x, tail_y, w_empty, w_loaded):
+def _plan(occ, blocked, rx, ry, trips, tail_x, tail_y, w_empty, w_loaded,
+          want_ops):
     """The DP of the module docstring. ``trips`` is (m, 4): px, py, qx,
     qy in array coordinates; ``tail_x < 0`` means no fixed final stand.
-    Returns (status, ops) with ops (k, 3): kind (0 move, 1 pickup,
-    2 dropoff), x, y; status 0 ok, 1 bad pickup or dropoff cell,
-    2 no walk."""
+    Returns (status, walk cost, ops) with ops (k, 3): kind (0 move,
+    1 pickup, 2 dropoff), x, y (empty unless ``want_ops``); status 0 ok,
+    1 bad pickup or dropoff cell, 2 no walk."""
     W, H = occ.shape
     m = trips.shape[0]
     L = 2 * m + 2  # layer 0: robot; 2k+1: pickup stand; 2k+2: drop stand
@@ -156,11 +157,11 @@ def _plan(occ, blocked, rx, ry, trips, tail_x, tail_y, w_empty, w_loaded):
                 cy = trips[k, 1] if half == 0 else trips[k, 3]
                 if half == 0:
                     if work[cx, cy] != 1:
-                        return 1, np.empty((0, 3), dtype=np.int64)
+                        return 1, 0.0, np.empty((0, 3), dtype=np.int64)
                     wgt = w_empty
                 else:
                     if work[cx, cy] != 0 or blocked[cx, cy]:
-                        return 1, np.empty((0, 3), dtype=np.int64)
+                        return 1, 0.0, np.empty((0, 3), dtype=np.int64)
                     wgt = w_loaded
                 c = 0
                 for d in range(4):
@@ -172,7 +173,7 @@ def _plan(occ, blocked, rx, ry, trips, tail_x, tail_y, w_empty, w_loaded):
                         c += 1
                 ln[lay] = c
                 if c == 0:
-                    return 2, np.empty((0, 3), dtype=np.int64)
+                    return 2, 0.0, np.empty((0, 3), dtype=np.int64)
             prev = lay - 1
             for t in range(ln[lay]):
                 tx[t] = lx[lay, t]
@@ -195,7 +196,7 @@ def _plan(occ, blocked, rx, ry, trips, tail_x, tail_y, w_empty, w_loaded):
                 if dp[lay, t] < np.inf:
                     ok = True
             if not ok:
-                return 2, np.empty((0, 3), dtype=np.int64)
+                return 2, 0.0, np.empty((0, 3), dtype=np.int64)
             last = lay
             if k < m:
                 if half == 0:
@@ -209,6 +210,8 @@ def _plan(occ, blocked, rx, ry, trips, tail_x, tail_y, w_empty, w_loaded):
         if dp[last, t] < dp[last, best]:
             best = t
     choice[last] = best
+    if not want_ops:
+        return 0, dp[last, best], np.empty((0, 3), dtype=np.int64)
     total = 0
     for lay in range(last, 0, -1):
         total += dsel[lay, choice[lay]]
@@ -226,7 +229,7 @@ def _plan(occ, blocked, rx, ry, trips, tail_x, tail_y, w_empty, w_loaded):
         pos = _path(work, lx[lay - 1, a], ly[lay - 1, a], lx[lay, b],
                     ly[lay, b], dist, parent, queue, cells, pos)
         if pos < 0:
-            return 2, np.empty((0, 3), dtype=np.int64)
+            return 2, 0.0, np.empty((0, 3), dtype=np.int64)
         for i in range(start, pos):
             ops[o, 0] = 0
             ops[o, 1] = cells[i] // H
@@ -245,10 +248,66 @@ def _plan(occ, blocked, rx, ry, trips, tail_x, tail_y, w_empty, w_loaded):
                 ops[o, 2] = trips[k, 3]
                 work[trips[k, 2], trips[k, 3]] = 1
             o += 1
-    return 0, ops[:o]
+    return 0, dp[last, best], ops[:o]
 
 
 _KIND = (MOVE, PICKUP, DROPOFF)
+
+
+class WalkPlan:
+    """The cheapest walks for a trip sequence: ``walk_cost`` (weighted
+    moves, the tail walk included) at once, the operations on demand."""
+
+    __slots__ = ("_args", "_x0", "_y0", "walk_cost")
+
+    def __init__(self, walk_cost: float, args: tuple, x0: int, y0: int):
+        self.walk_cost = walk_cost
+        self._args, self._x0, self._y0 = args, x0, y0
+
+    def ops(self) -> list[Op]:
+        status, _c, ops = _plan(*self._args, True)
+        assert status == 0
+        x0, y0 = self._x0, self._y0
+        return [Op(_KIND[k], x + x0, y + y0) for k, x, y in ops.tolist()]
+
+
+def plan(tiles: Collection[Cell], robot: Cell,
+         trips: Sequence[tuple[Cell, Cell]], *, w_empty: float = 1.0,
+         w_loaded: float = 1.0, tail: Cell | None = None,
+         obstacles: Collection[Cell] = ()) -> WalkPlan | None:
+    """:func:`plan_walks` in two steps: the cost of the cheapest walks
+    now (no operations built), the operations by :meth:`WalkPlan.ops`
+    (the DP is run again then; callers that reject most plans on cost
+    save the backtracking and the operation objects)."""
+    xs = [c[0] for c in tiles]
+    ys = [c[1] for c in tiles]
+    xs.append(robot[0])
+    ys.append(robot[1])
+    for p, q in trips:
+        xs += (p[0], q[0])
+        ys += (p[1], q[1])
+    if tail is not None:
+        xs.append(tail[0])
+        ys.append(tail[1])
+    x0, y0 = min(xs) - 1, min(ys) - 1
+    W, H = max(xs) - x0 + 2, max(ys) - y0 + 2
+    occ = np.zeros((W, H), dtype=np.uint8)
+    n = len(tiles)
+    occ[np.array(xs[:n], dtype=np.int64) - x0,
+        np.array(ys[:n], dtype=np.int64) - y0] = 1
+    blocked = np.zeros((W, H), dtype=np.uint8)
+    for x, y in obstacles:
+        if 0 <= x - x0 < W and 0 <= y - y0 < H:
+            blocked[x - x0, y - y0] = 1
+    arr = np.array([(p[0] - x0, p[1] - y0, q[0] - x0, q[1] - y0)
+                    for p, q in trips], dtype=np.int64).reshape(-1, 4)
+    tx, ty = (-1, -1) if tail is None else (tail[0] - x0, tail[1] - y0)
+    args = (occ, blocked, robot[0] - x0, robot[1] - y0, arr, tx, ty,
+            float(w_empty), float(w_loaded))
+    status, walk_cost, _ops = _plan(*args, False)
+    if status != 0:
+        return None
+    return WalkPlan(float(walk_cost), args, x0, y0)
 
 
 def plan_walks(tiles: Collection[Cell], robot: Cell,
@@ -261,29 +320,6 @@ def plan_walks(tiles: Collection[Cell], robot: Cell,
     that cell after the last dropoff (on the final tiles). None when some
     pickup cell holds no tile, a dropoff cell is taken or an obstacle, or
     a walk does not exist. Connectivity is not checked."""
-    cells = list(tiles)
-    cells.append(robot)
-    for p, q in trips:
-        cells.append(p)
-        cells.append(q)
-    if tail is not None:
-        cells.append(tail)
-    xs = [c[0] for c in cells]
-    ys = [c[1] for c in cells]
-    x0, y0 = min(xs) - 1, min(ys) - 1
-    W, H = max(xs) - x0 + 2, max(ys) - y0 + 2
-    occ = np.zeros((W, H), dtype=np.uint8)
-    for x, y in tiles:
-        occ[x - x0, y - y0] = 1
-    blocked = np.zeros((W, H), dtype=np.uint8)
-    for x, y in obstacles:
-        if 0 <= x - x0 < W and 0 <= y - y0 < H:
-            blocked[x - x0, y - y0] = 1
-    arr = np.array([(p[0] - x0, p[1] - y0, q[0] - x0, q[1] - y0)
-                    for p, q in trips], dtype=np.int64).reshape(-1, 4)
-    tx, ty = (-1, -1) if tail is None else (tail[0] - x0, tail[1] - y0)
-    status, ops = _plan(occ, blocked, robot[0] - x0, robot[1] - y0, arr,
-                        tx, ty, float(w_empty), float(w_loaded))
-    if status != 0:
-        return None
-    return [Op(_KIND[k], x + x0, y + y0) for k, x, y in ops.tolist()]
+    wp = plan(tiles, robot, trips, w_empty=w_empty, w_loaded=w_loaded,
+              tail=tail, obstacles=obstacles)
+    return None if wp is None else wp.ops()

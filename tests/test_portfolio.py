@@ -17,7 +17,7 @@ from instances.schedule import Schedule
 from solvers import neighbourhoods as nb
 from solvers.bfs import bfs_optimum
 from solvers.registry import ALGORITHMS, solve
-from solvers.walk_plan import plan_walks
+from solvers.walk_plan import plan, plan_walks
 from tests.shapes import random_instance
 
 KINDS = ("separated", "bisectors", "overlap")
@@ -129,6 +129,64 @@ def test_plan_walks_never_costlier_and_valid() -> None:
             ops = plan_walks(inst.start, inst.robot, r.schedule.trips())
             v = verify(inst, Schedule(inst.robot, tuple(ops)))
             assert v.ok and v.cost <= r.cost
+
+
+def test_plan_cost_is_the_cost_of_its_walks() -> None:
+    """``plan`` prices the walks before building them: the price is the
+    weighted number of moves of the operations (the tail walk included),
+    and the operations are those of ``plan_walks``."""
+    rng = random.Random(140)
+    checked = 0
+    for k in range(12):
+        inst = random_instance(rng.randint(5, 40), rng, KINDS[k % 3])
+        trips = solve(inst, "glc").schedule.trips()
+        we, wl = rng.choice([(1.0, 1.0), (1.0, 2.5), (3.0, 1.0)])
+        tail = rng.choice(sorted(inst.target))
+        wp = plan(inst.start, inst.robot, trips, w_empty=we, w_loaded=wl,
+                  tail=tail)
+        assert wp is not None
+        ops = wp.ops()
+        assert ops == plan_walks(inst.start, inst.robot, trips, w_empty=we,
+                                 w_loaded=wl, tail=tail)
+        assert ops[-1].cell == tail or ops[-1].kind != "move"
+        loaded, price = False, 0.0
+        for op in ops:
+            if op.kind == "move":
+                price += wl if loaded else we
+            else:
+                loaded = op.kind == "pickup"
+        assert abs(price - wp.walk_cost) < 1e-9
+        checked += 1
+    assert checked == 12
+
+
+def test_stored_states_match_a_replay() -> None:
+    """The states the trip schedule keeps (tiles before every 16th trip)
+    stay those of a replay while moves change the trips."""
+    rng = random.Random(141)
+    for k in range(3):
+        inst = random_instance(rng.randint(25, 40), rng, KINDS[k % 3])
+        ts = nb.TripSchedule(inst, solve(inst, "glc").schedule,
+                             CostModel.unit())
+        ts.slack = 2.0
+        for _ in range(4):
+            for move in (nb.split, nb.relay, nb.reassign, nb.resequence):
+                move(ts, rng)
+            tiles = set(inst.start)
+            for i, t in enumerate(ts.trips):
+                assert ts.state(i)[0] == tiles
+                tiles.discard(t.p)
+                tiles.add(t.q)
+            assert ts.state(len(ts.trips))[0] == tiles == set(inst.target)
+
+
+def test_unchecked_instance_equals_a_checked_one() -> None:
+    rng = random.Random(142)
+    inst = random_instance(20, rng, "separated")
+    fast = Instance.unchecked(inst.start, inst.target, inst.robot,
+                              name=inst.name)
+    assert fast == inst and fast.n == inst.n
+    assert verify(fast, solve(inst, "glc").schedule).ok
 
 
 def test_relay_cancels_a_back_and_forth_pair() -> None:
