@@ -38,12 +38,14 @@ import time
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
+import numpy as np
+
 from instances.cost import CostModel
 from instances.geometry import Cell, neighbours
 from instances.instance import Instance, InstanceError
 from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
 from instances.verify import verify
-from solvers.walk_plan import plan
+from solvers.walk_plan import plan, plan_grid
 
 _EPS = 1e-9
 
@@ -98,7 +100,7 @@ class TripSchedule:
                  cost: CostModel):
         self.inst = instance
         self.cost = cost
-        self._ck: list[frozenset[Cell]] = []  # tiles before trip k·_K
+        self._ck: list[np.ndarray] = []  # occupancy before trip k·_K
         self.trips = to_trips(schedule)
         self.stats: dict[str, list[int]] = {}  # name -> [tries, wins]
         self.gain: dict[str, float] = {}
@@ -134,28 +136,67 @@ class TripSchedule:
     @trips.setter
     def trips(self, trips: list[Trip]) -> None:
         self._trips = trips
+        self._frame(())
+
+    def _frame(self, extra) -> None:
+        """The grid of the stored states: every cell of the instance, the
+        trips and ``extra``, with a margin (grown when a proposal leaves
+        it; the stored states are dropped then)."""
+        cells = [*self.inst.start, *self.inst.target, self.inst.robot,
+                 *extra]
+        for t in self._trips:
+            cells += (t.p, t.q)
+        m = 4
+        x0 = min(c[0] for c in cells) - m
+        y0 = min(c[1] for c in cells) - m
+        W = max(c[0] for c in cells) - x0 + m + 1
+        H = max(c[1] for c in cells) - y0 + m + 1
+        self._origin, self._size = (x0, y0), (W, H)
+        self._blocked = np.zeros((W, H), dtype=np.uint8)
+        for x, y in self.inst.obstacles:
+            if 0 <= x - x0 < W and 0 <= y - y0 < H:
+                self._blocked[x - x0, y - y0] = 1
         self._ck = []
+
+    def _on_frame(self, cells) -> bool:
+        (x0, y0), (W, H) = self._origin, self._size
+        return all(0 <= x - x0 < W and 0 <= y - y0 < H for x, y in cells)
 
     def _changed(self, i: int) -> None:
         """Trips from ``i`` on were replaced: drop the stored states
         after ``i``."""
         del self._ck[i // self._K + 1:]
 
-    def state(self, i: int) -> tuple[set[Cell], Cell]:
-        """Tiles and robot cell before trip ``i`` (from the nearest stored
-        state at or before ``i``)."""
+    def grid(self, i: int) -> np.ndarray:
+        """A fresh occupancy grid (origin ``self._origin``) of the tiles
+        before trip ``i``, from the nearest stored state at or before
+        ``i``."""
         ck, K, trips = self._ck, self._K, self._trips
+        x0, y0 = self._origin
         if not ck:
-            ck.append(frozenset(self.inst.start))
+            g = np.zeros(self._size, dtype=np.uint8)
+            xs, ys = zip(*self.inst.start, strict=True)
+            g[np.array(xs) - x0, np.array(ys) - y0] = 1
+            ck.append(g)
         k = min(i // K, len(ck) - 1)
-        tiles = set(ck[k])
+        g = ck[k].copy()
         for a in range(k * K, i):
             t = trips[a]
-            tiles.discard(t.p)
-            tiles.add(t.q)
+            g[t.p[0] - x0, t.p[1] - y0] = 0
+            g[t.q[0] - x0, t.q[1] - y0] = 1
             if (a + 1) % K == 0 and (a + 1) // K == len(ck):
-                ck.append(frozenset(tiles))
-        return tiles, self.robot_before(i)
+                ck.append(g.copy())
+        return g
+
+    def _tiles(self, g: np.ndarray) -> set[Cell]:
+        x0, y0 = self._origin
+        xs, ys = np.nonzero(g)
+        return set(zip((xs + x0).tolist(), (ys + y0).tolist(),
+                       strict=True))
+
+    def state(self, i: int) -> tuple[set[Cell], Cell]:
+        """Tiles and robot cell before trip ``i``."""
+        return self._tiles(self.grid(i)), self.robot_before(i)
 
     def robot_before(self, i: int) -> Cell:
         for t in reversed(self.trips[:i]):
@@ -178,23 +219,50 @@ class TripSchedule:
         cheaper and verified (module docstring)."""
         st = self.stats.setdefault(name, [0, 0])
         st[0] += 1
-        tiles_i, r_i = state if state is not None else self.state(i)
-        # every pickup on a tile, every dropoff on a free cell, and the
-        # same configuration after the segment (connectivity is the
-        # verifier's)
-        tiles_j = set(tiles_i)
-        for p, q in pairs:
-            if p not in tiles_j or q in tiles_j:
-                return False
-            tiles_j.discard(p)
-            tiles_j.add(q)
-        if tiles_j != self.state(j)[0]:
-            return False
         tail = self.stand(j) if j < len(self.trips) else None
         c = self.cost
-        wp = plan(tiles_i, r_i, pairs, w_empty=c.move_empty,
-                  w_loaded=c.move_loaded, tail=tail,
-                  obstacles=self.inst.obstacles)
+        cells = [x for pq in pairs for x in pq]
+        if not self._on_frame(cells):  # (the accepted trips stay on it)
+            self._frame(cells)
+        if state is not None:  # a given state: plan on its own grid
+            tiles_i, r_i = state
+            tiles_j = set(tiles_i)
+            for p, q in pairs:
+                if p not in tiles_j or q in tiles_j:
+                    return False
+                tiles_j.discard(p)
+                tiles_j.add(q)
+            if tiles_j != self.state(j)[0]:
+                return False
+            wp = plan(tiles_i, r_i, pairs, w_empty=c.move_empty,
+                      w_loaded=c.move_loaded, tail=tail,
+                      obstacles=self.inst.obstacles)
+        else:
+            g = self.grid(i)
+            r_i = self.robot_before(i)
+            # every pickup on a tile, every dropoff on a free cell, and
+            # the same configuration after the segment (kept as changes
+            # on C_i; connectivity is the verifier's)
+            x0, y0 = self._origin
+            now: dict[Cell, int] = {}
+            for p, q in pairs:
+                if not now.get(p, g[p[0] - x0, p[1] - y0]):
+                    return False
+                now[p] = 0
+                if now.get(q, g[q[0] - x0, q[1] - y0]):
+                    return False
+                now[q] = 1
+            was: dict[Cell, int] = {}
+            for t in self.trips[i:j]:
+                was[t.p] = 0
+                was[t.q] = 1
+            for x in now.keys() | was.keys():
+                base = g[x[0] - x0, x[1] - y0]
+                if now.get(x, base) != was.get(x, base):
+                    return False
+            wp = plan_grid(g, self._blocked, self._origin, r_i, pairs,
+                           w_empty=c.move_empty, w_loaded=c.move_loaded,
+                           tail=tail)
         if wp is None:
             return False
         old_cost = sum(self.trip_cost(t) for t in self.trips[i:j])
@@ -214,6 +282,12 @@ class TripSchedule:
             new_cost += c.move_empty * len(walk_in)
         if new_cost >= old_cost + self.slack - _EPS:  # (not expected)
             return False
+        if state is None:
+            tiles_i = self._tiles(g)
+            tiles_j = set(tiles_i)
+            for p, q in pairs:
+                tiles_j.discard(p)
+                tiles_j.add(q)
         # C_i and C_j are states of the verified incumbent: no need to
         # check them again as an instance
         sub = Instance.unchecked(frozenset(tiles_i), frozenset(tiles_j), r_i,

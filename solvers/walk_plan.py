@@ -299,6 +299,20 @@ def plan(tiles: Collection[Cell], robot: Cell,
     for x, y in obstacles:
         if 0 <= x - x0 < W and 0 <= y - y0 < H:
             blocked[x - x0, y - y0] = 1
+    return plan_grid(occ, blocked, (x0, y0), robot, trips, w_empty=w_empty,
+                     w_loaded=w_loaded, tail=tail)
+
+
+def plan_grid(occ: np.ndarray, blocked: np.ndarray, origin: tuple[int, int],
+              robot: Cell, trips: Sequence[tuple[Cell, Cell]], *,
+              w_empty: float = 1.0, w_loaded: float = 1.0,
+              tail: Cell | None = None) -> WalkPlan | None:
+    """:func:`plan` on a given occupancy grid: ``occ[x − x0, y − y0]`` is
+    1 on the tiles, ``blocked`` 1 on the obstacles, ``origin = (x0, y0)``;
+    every cell of ``trips``, ``robot`` and ``tail`` must lie on the grid.
+    ``occ`` is not changed, and must not be until :meth:`WalkPlan.ops`
+    has been called."""
+    x0, y0 = origin
     arr = np.array([(p[0] - x0, p[1] - y0, q[0] - x0, q[1] - y0)
                     for p, q in trips], dtype=np.int64).reshape(-1, 4)
     tx, ty = (-1, -1) if tail is None else (tail[0] - x0, tail[1] - y0)
