@@ -238,28 +238,32 @@ class TripSchedule:
                       w_loaded=c.move_loaded, tail=tail,
                       obstacles=self.inst.obstacles)
         else:
+            # the same configuration after the segment: the same net
+            # change per cell (exact for valid sequences; the planner
+            # rejects a pickup off the tiles or a dropoff on one, the
+            # verifier checks connectivity)
+            delta: dict[Cell, int] = {}
+            for t in self.trips[i:j]:
+                delta[t.p] = delta.get(t.p, 0) - 1
+                delta[t.q] = delta.get(t.q, 0) + 1
+            for p, q in pairs:
+                delta[p] = delta.get(p, 0) + 1
+                delta[q] = delta.get(q, 0) - 1
+            if any(delta.values()):
+                return False
             g = self.grid(i)
             r_i = self.robot_before(i)
-            # every pickup on a tile, every dropoff on a free cell, and
-            # the same configuration after the segment (kept as changes
-            # on C_i; connectivity is the verifier's)
-            x0, y0 = self._origin
-            now: dict[Cell, int] = {}
-            for p, q in pairs:
-                if not now.get(p, g[p[0] - x0, p[1] - y0]):
-                    return False
-                now[p] = 0
-                if now.get(q, g[q[0] - x0, q[1] - y0]):
-                    return False
-                now[q] = 1
-            was: dict[Cell, int] = {}
-            for t in self.trips[i:j]:
-                was[t.p] = 0
-                was[t.q] = 1
-            for x in now.keys() | was.keys():
-                base = g[x[0] - x0, x[1] - y0]
-                if now.get(x, base) != was.get(x, base):
-                    return False
+            if len(pairs) <= 24:  # a bad pickup or dropoff found before
+                # the DP (in a long segment the DP finds it as fast)
+                x0, y0 = self._origin
+                now: dict[Cell, int] = {}
+                for p, q in pairs:
+                    if not now.get(p, g[p[0] - x0, p[1] - y0]):
+                        return False
+                    now[p] = 0
+                    if now.get(q, g[q[0] - x0, q[1] - y0]):
+                        return False
+                    now[q] = 1
             wp = plan_grid(g, self._blocked, self._origin, r_i, pairs,
                            w_empty=c.move_empty, w_loaded=c.move_loaded,
                            tail=tail)
