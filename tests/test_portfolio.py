@@ -60,6 +60,10 @@ def test_registered_verified_and_never_worse() -> None:
 
 def test_small_instances_proven_optimal() -> None:
     rng = random.Random(132)
+    # compile exact A* outside the timed runs (a cold numba cache takes
+    # about 20 s, more than the exact step's 3 s share of the limit)
+    solve(random_instance(4, random.Random(0), "separated"), "astar",
+          time_limit=300)
     for k in range(4):
         inst = random_instance(rng.randint(3, 5), rng, KINDS[k % 3])
         res = solve(inst, "portfolio", time_limit=10)
