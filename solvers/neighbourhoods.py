@@ -199,7 +199,9 @@ class TripSchedule:
         return self._tiles(self.grid(i)), self.robot_before(i)
 
     def robot_before(self, i: int) -> Cell:
-        for t in reversed(self.trips[:i]):
+        trips = self._trips
+        for a in range(i - 1, -1, -1):  # (no copy of the prefix)
+            t = trips[a]
             if t.loaded:
                 return t.loaded[-1]
             if t.empty:

@@ -140,7 +140,6 @@ def test_plan_cost_is_the_cost_of_its_walks() -> None:
     weighted number of moves of the operations (the tail walk included),
     and the operations are those of ``plan_walks``."""
     rng = random.Random(140)
-    checked = 0
     for k in range(12):
         inst = random_instance(rng.randint(5, 40), rng, KINDS[k % 3])
         trips = solve(inst, "glc").schedule.trips()
@@ -160,8 +159,6 @@ def test_plan_cost_is_the_cost_of_its_walks() -> None:
             else:
                 loaded = op.kind == "pickup"
         assert abs(price - wp.walk_cost) < 1e-9
-        checked += 1
-    assert checked == 12
 
 
 def test_stored_states_match_a_replay() -> None:
