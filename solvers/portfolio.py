@@ -2,9 +2,12 @@
 cheapest schedule until the time limit.
 
 Phase 1 runs CH2C (default options), MWPMexpand (GLC fallback) and GLC
-(MWPMexpand first when the boxes overlap), then — while less than
-``variant_share`` of the limit is spent — CH2C with ``bisector="best"``
-and every base row (both strategies). Every schedule is replayed by
+(MWPMexpand first when the boxes overlap), then the convoy planner
+(:mod:`solvers.convoy`, the cheapest of ``convoy_restarts`` seeded
+plans: tiles crawl three at a time, which the local moves cannot build
+from the paper's long trips), then — while less than ``variant_share``
+of the limit is spent — CH2C with ``bisector="best"`` and every base row
+(both strategies). Every schedule is replayed by
 :func:`instances.verify.verify`; the cheapest valid one is the incumbent,
 so the result never costs more than the best of the three paper
 algorithms whenever they finish within the limit.
@@ -48,7 +51,8 @@ _BASES = ("target-top", "mid", "start-bottom")
 
 def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
                 t0: float, limit: float, variant_share: float,
-                run_share: float, now: Callable[[], float]
+                run_share: float, now: Callable[[], float],
+                convoy_restarts: int = 4
                 ) -> tuple[list[dict[str, Any]], Schedule | None, float,
                            float]:
     """Phase 1: (per-run rows, best schedule, its cost, the longest
@@ -58,6 +62,7 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
     from heuristics.ch2c import ch2c
     from heuristics.glc import glc
     from heuristics.mwpm import mwpm
+    from solvers.convoy import convoy
 
     core: list[tuple[str, Callable[..., Result], dict[str, Any]]] = [
         ("ch2c", ch2c, {}), ("mwpm", mwpm, {"fallback": "glc"}),
@@ -65,6 +70,9 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
     if separation_case(instance) == "overlap" or instance.obstacles:
         # CH2C is the slow and costly one there (and fails on obstacles)
         core = core[1:] + core[:1]
+    own: list[tuple[str, Callable[..., Result], dict[str, Any]]] = (
+        [("convoy", convoy, {"restarts": convoy_restarts})]
+        if convoy_restarts > 0 else [])
     variants = [("ch2c", ch2c, {"bisector": "best", "base": b,
                                 "strategy": st})
                 for st in ("one_by_one", "all_at_once") for b in _BASES]
@@ -72,10 +80,10 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
     best: Schedule | None = None
     best_cost = float("inf")
     t_verify = 0.0
-    for k, (name, fn, prm) in enumerate(core + variants):
-        is_variant = k >= len(core)
+    for k, (name, fn, prm) in enumerate(core + own + variants):
+        is_variant = k >= len(core)  # not one of the paper's defaults
         left = deadline - 3.0 * t_verify - now()  # keep the final replays
-        if left <= 0 or (is_variant
+        if left <= 0 or (k >= len(core) + len(own)
                          and now() - t0 >= variant_share * limit):
             rows.append({"algorithm": name, **prm, "variant": is_variant,
                          "status": "skipped"})
@@ -106,15 +114,20 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
     return rows, best, best_cost, t_verify
 
 
-def _repair_planners() -> dict[str, Callable[..., Result]]:
+def _repair_planners(with_convoy: bool = False
+                     ) -> dict[str, Callable[..., Result]]:
     from heuristics.ch2c import ch2c
     from heuristics.glc import glc
     from heuristics.mwpm import mwpm
+    from solvers.convoy import convoy
 
     def mw(inst: Instance, **kw: Any) -> Result:
         return mwpm(inst, fallback="glc", **kw)
 
-    return {"glc": glc, "mwpm": mw, "ch2c": ch2c}
+    out = {"glc": glc, "mwpm": mw, "ch2c": ch2c}
+    if with_convoy:
+        out["convoy"] = convoy
+    return out
 
 
 def _windows(ts: nb.TripSchedule, rng: random.Random, deadline: float,
@@ -181,7 +194,8 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
               neighbourhoods: tuple[str, ...] | str = NEIGHBOURHOODS,
               max_rounds: int | None = None, window_max_n: int = 400,
               exact_max_n: int = 12, exact_share: float = 0.3,
-              threshold: float = 2.0, **params: Any) -> Result:
+              threshold: float = 2.0, convoy_restarts: int = 4,
+              repair_convoy: bool = False, **params: Any) -> Result:
     """The paper's algorithms, then local search (module docstring).
 
     Parameters
@@ -217,6 +231,12 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
         Up to ``exact_max_n`` tiles, exact A* on the whole instance (from
         the incumbent) first, for ``exact_share`` of the limit; a proof
         ends the run (``optimal``).
+    convoy_restarts : int
+        Seeded convoy plans tried in phase 1 (0: none; within
+        ``run_share`` of the limit).
+    repair_convoy : bool
+        Let destroy-and-repair re-plan windows with the convoy planner
+        too.
     threshold : float
         Threshold acceptance: a change may cost up to ``threshold`` × the
         mean of the cost model's four weights more than it saves, this
@@ -253,9 +273,12 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
            "variant_share": variant_share, "run_share": run_share,
            "neighbourhoods": list(neighbourhoods), "max_rounds": max_rounds,
            "window_max_n": window_max_n, "exact_max_n": exact_max_n,
-           "exact_share": exact_share, "threshold": threshold}
+           "exact_share": exact_share, "threshold": threshold,
+           "convoy_restarts": convoy_restarts,
+           "repair_convoy": repair_convoy}
     rows, best, best_cost, t_verify = _paper_runs(
-        instance, cost, deadline, t0, limit, variant_share, run_share, now)
+        instance, cost, deadline, t0, limit, variant_share, run_share, now,
+        convoy_restarts)
     paper = [r["cost"] for r in rows
              if not r["variant"] and r.get("cost") is not None]
     meta: dict[str, Any] = {
@@ -302,7 +325,7 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
     g0, t0_prior = 1e-3 * best_cost, 0.2
     rounds = 0
     spent: dict[str, float] = {}
-    planners = _repair_planners()
+    planners = _repair_planners(repair_convoy)
     verified, verified_cost = best, best_cost
     t_c = now()
     if "compact" in names and now() + reserve < stop:

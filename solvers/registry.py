@@ -58,6 +58,10 @@ for _spec in (
                   "incomplete: may report failed", obstacles=True),
     AlgorithmSpec("rrt", "heuristics.rrt:rrt", "heuristic",
                   "anytime; finishes with GLC", obstacles=True),
+    AlgorithmSpec("convoy", "solvers.convoy:convoy", "heuristic",
+                  "incomplete: may report failed; tiles crawl three at a "
+                  "time (cost -> 4/3 of the carried distance on far "
+                  "transport)", obstacles=True),
     AlgorithmSpec("astar", "solvers.astar:astar", "exact",
                   "optimal when status is optimal", obstacles=True),
     AlgorithmSpec("lns", "solvers.lns:lns", "anytime",
