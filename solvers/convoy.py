@@ -52,7 +52,6 @@ from __future__ import annotations
 import itertools
 import random
 import time
-from collections import deque
 from collections.abc import Callable
 
 import numpy as np
@@ -63,6 +62,7 @@ from instances.config import ring_groups
 from instances.cost import CostModel
 from instances.geometry import Cell
 from instances.instance import Instance
+from instances.jit import njit
 from instances.result import Result, Status
 from instances.schedule import Schedule
 from solvers.walk_plan import plan
@@ -72,6 +72,8 @@ _N8 = tuple((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy)
 _R2 = tuple((dx, dy) for dx in range(-2, 3) for dy in range(-2, 3)
             if 0 < abs(dx) + abs(dy) <= 2)
 _FAR = 1 << 30
+_DX = np.array([1, -1, 0, 0], dtype=np.int64)
+_DY = np.array([0, 0, 1, -1], dtype=np.int64)
 
 
 def _d1(a: Cell, b: Cell) -> int:
@@ -91,6 +93,7 @@ class _State:
                     max(c[0] for c in cells) + m, max(c[1] for c in cells) + m)
         # a compiled mirror of the tiles for the articulation tests
         self.occ = Occupancy(self.tiles, box=self.box)
+        self._free_mask: np.ndarray | None = None
 
     def removable(self, p: Cell) -> bool:
         """Is ``tiles − {p}`` connected? (the ring test, else one
@@ -134,31 +137,68 @@ class _State:
             k += 1
         return k
 
+    def _free(self) -> np.ndarray:
+        """1 on the cells of the box that are not obstacles, on the
+        mirror's grid (rebuilt if the mirror grew)."""
+        o = self.occ
+        if self._free_mask is None or self._free_mask.shape != o.occ.shape:
+            f = np.zeros(o.occ.shape, dtype=np.uint8)
+            x0, y0, x1, y1 = self.box
+            f[x0 - o.x0:x1 - o.x0 + 1, y0 - o.y0:y1 - o.y0 + 1] = 1
+            for x, y in self.obst:
+                if 0 <= x - o.x0 < f.shape[0] and 0 <= y - o.y0 < f.shape[1]:
+                    f[x - o.x0, y - o.y0] = 0
+            self._free_mask = f
+        return self._free_mask
+
     def field(self, holes: set[Cell]) -> _Field:
         """Free-grid distance to the nearest cell of ``holes`` (taxicab
         distance transform; a search around the obstacles)."""
-        x0, y0, x1, y1 = self.box
-        grid = np.ones((x1 - x0 + 1, y1 - y0 + 1), dtype=np.uint8)
-        for x, y in holes:
-            grid[x - x0, y - y0] = 0
+        o = self.occ
+        grid = np.ones(o.occ.shape, dtype=np.uint8)
+        hx, hy = _xy(holes, o.x0, o.y0)
+        grid[hx, hy] = 0
         if not self.obst:
             return _Field(distance_transform_cdt(grid, metric="taxicab"),
-                          x0, y0)
+                          o.x0, o.y0)
         dist = np.full(grid.shape, -1, dtype=np.int64)
-        dq = deque(holes)
-        for x, y in holes:
-            dist[x - x0, y - y0] = 0
-        while dq:
-            c = dq.popleft()
-            d = dist[c[0] - x0, c[1] - y0] + 1
-            for dx, dy in _N4:
-                n = (c[0] + dx, c[1] + dy)
-                if self.inside(n) and dist[n[0] - x0, n[1] - y0] < 0:
-                    dist[n[0] - x0, n[1] - y0] = d
-                    dq.append(n)
-        return _Field(dist, x0, y0)
+        queue = np.empty(grid.size, dtype=np.int64)
+        _field_bfs(self._free(), hx, hy, dist, queue)
+        return _Field(dist, o.x0, o.y0)
 
-    def lane(self, struct: set[Cell], srcs: list[Cell], goal: Cell
+    def struct_grid(self, srcs: list[Cell]) -> np.ndarray:
+        """The tiles without the sources, on the mirror's grid."""
+        o = self.occ
+        g = o.occ.copy()
+        for x, y in srcs:
+            g[x - o.x0, y - o.y0] = 0
+        return g
+
+    def touching(self, struct: np.ndarray, cells: list[Cell],
+                 exclude: list[Cell]) -> list[Cell]:
+        """Of ``cells`` (free, on the box), those next to ``struct`` by
+        a side, not in ``exclude``."""
+        o = self.occ
+        n4 = _dilate(struct, diag=False) & (struct == 0) & self._free()
+        for x, y in exclude:
+            n4[x - o.x0, y - o.y0] = 0
+        if not cells:
+            return []
+        cx, cy = _xy(cells, o.x0, o.y0)
+        keep = n4[cx, cy].astype(bool)
+        return [c for c, k in zip(cells, keep.tolist(), strict=True) if k]
+
+    def front(self, struct: np.ndarray, exclude: list[Cell]) -> list[Cell]:
+        """Every free cell of the box next to ``struct`` by a side."""
+        o = self.occ
+        n4 = _dilate(struct, diag=False) & (struct == 0) & self._free()
+        for x, y in exclude:
+            n4[x - o.x0, y - o.y0] = 0
+        xs, ys = np.nonzero(n4)
+        return list(zip((xs + o.x0).tolist(), (ys + o.y0).tolist(),
+                        strict=True))
+
+    def lane(self, struct: np.ndarray, srcs: list[Cell], goal: Cell
              ) -> list[Cell] | None:
         """Shortest path of free cells touching ``struct`` (8-neighbour)
         to ``goal``. When the sources lie in a row (a 4-path ``a, b, c``)
@@ -166,49 +206,47 @@ class _State:
         from a free side of ``c`` (or of ``a``, reversed). Otherwise it
         starts on a free cell within two of a source that touches
         ``struct`` by a side (the sources are dropped onto its first
-        cells)."""
-        avoid = set(srcs)
-
-        def ok(c: Cell) -> bool:
-            return (c not in struct and c not in avoid and self.inside(c)
-                    and any((c[0] + dx, c[1] + dy) in struct
-                            for dx, dy in _N8))
-
-        par: dict[Cell, Cell | None] = {}
-        head: dict[Cell, tuple[Cell, ...]] = {}
-        dq: deque[Cell] = deque()
+        cells). A compiled search from the goal back to the nearest
+        start cell."""
+        o = self.occ
+        ok = _dilate(struct, diag=True) & (struct == 0) & self._free()
+        for x, y in srcs:
+            ok[x - o.x0, y - o.y0] = 0
+        W, H = ok.shape
+        start = np.zeros(ok.shape, dtype=np.uint8)
         chain = _row(srcs)
+        heads: list[tuple[Cell, ...]] = []
         if chain is not None:
-            for ch in (chain, chain[::-1]):
-                x, y = ch[-1]
+            heads = [chain, chain[::-1]]
+            for k, ch in enumerate(heads):
+                x, y = ch[-1][0] - o.x0, ch[-1][1] - o.y0
                 for dx, dy in _N4:
-                    c = (x + dx, y + dy)
-                    if c not in par and ok(c):
-                        par[c], head[c] = None, ch
-                        dq.append(c)
+                    if ok[x + dx, y + dy] and not start[x + dx, y + dy]:
+                        start[x + dx, y + dy] = k + 1
         else:
-            for s in srcs:
+            n4 = _dilate(struct, diag=False)
+            for sx, sy in srcs:
                 for dx, dy in _R2:
-                    c = (s[0] + dx, s[1] + dy)
-                    if c not in par and ok(c) and self.attached(struct, c):
-                        par[c], head[c] = None, ()
-                        dq.append(c)
-        while dq:
-            c = dq.popleft()
-            if c == goal:
-                path: list[Cell] = []
-                cur: Cell | None = c
-                while cur is not None:
-                    path.append(cur)
-                    first = cur
-                    cur = par[cur]
-                return [*head[first], *path[::-1]]
-            for dx, dy in _N4:
-                n = (c[0] + dx, c[1] + dy)
-                if n not in par and ok(n):
-                    par[n] = c
-                    dq.append(n)
-        return None
+                    x, y = sx - o.x0 + dx, sy - o.y0 + dy
+                    if 0 <= x < W and 0 <= y < H and ok[x, y] and n4[x, y]:
+                        start[x, y] = 1
+        gx, gy = goal[0] - o.x0, goal[1] - o.y0
+        if not ok[gx, gy]:
+            return None
+        parent = np.empty(ok.size, dtype=np.int64)
+        queue = np.empty(ok.size, dtype=np.int64)
+        seen = np.zeros(ok.shape, dtype=np.uint8)
+        v = _lane_bfs(ok, start, gx, gy, seen, parent, queue)
+        if v < 0:
+            return None
+        path: list[Cell] = []
+        k = int(start[v // H, v % H])
+        while True:
+            path.append((v // H + o.x0, v % H + o.y0))
+            if v == gx * H + gy:
+                break
+            v = int(parent[v])
+        return [*(heads[k - 1] if heads else ()), *path]
 
 
 class _Field:
@@ -218,6 +256,12 @@ class _Field:
     def __init__(self, arr: np.ndarray, x0: int, y0: int):
         self.arr, self.x0, self.y0 = arr, x0, y0
 
+    def at(self, cells: np.ndarray) -> np.ndarray:
+        """Distances of an ``(m, 2)`` array of cells on the box (0 where
+        not reached)."""
+        v = self.arr[cells[:, 0] - self.x0, cells[:, 1] - self.y0]
+        return np.maximum(v, 0)
+
     def get(self, c: Cell, default: int = 0) -> int:
         x, y = c[0] - self.x0, c[1] - self.y0
         if 0 <= x < self.arr.shape[0] and 0 <= y < self.arr.shape[1]:
@@ -225,6 +269,82 @@ class _Field:
             if v >= 0:
                 return v
         return default
+
+
+def _xy(cells, x0: int, y0: int) -> tuple[np.ndarray, np.ndarray]:
+    if not cells:
+        e = np.zeros(0, dtype=np.int64)
+        return e, e
+    a = np.array(list(cells), dtype=np.int64).reshape(-1, 2)
+    return a[:, 0] - x0, a[:, 1] - y0
+
+
+def _dilate(a: np.ndarray, diag: bool) -> np.ndarray:
+    """``a`` (0/1) grown by one cell to the 4 (or 8) neighbours."""
+    out = a.copy()
+    out[1:, :] |= a[:-1, :]
+    out[:-1, :] |= a[1:, :]
+    out[:, 1:] |= a[:, :-1]
+    out[:, :-1] |= a[:, 1:]
+    if diag:
+        out[1:, 1:] |= a[:-1, :-1]
+        out[:-1, :-1] |= a[1:, 1:]
+        out[1:, :-1] |= a[:-1, 1:]
+        out[:-1, 1:] |= a[1:, :-1]
+    return out
+
+
+@njit(cache=True)
+def _lane_bfs(ok, start, gx, gy, seen, parent, queue):
+    """BFS over the cells with ``ok`` from (gx, gy) to the first cell
+    with ``start``; its index ``x·H + y`` (−1 if none). ``parent[v]`` is
+    the next cell towards the goal."""
+    W, H = ok.shape
+    seen[gx, gy] = 1
+    queue[0] = gx * H + gy
+    head, tail = 0, 1
+    while head < tail:
+        v = queue[head]
+        head += 1
+        x = v // H
+        y = v % H
+        if start[x, y]:
+            return v
+        for k in range(4):
+            nx = x + _DX[k]
+            ny = y + _DY[k]
+            if (0 <= nx < W and 0 <= ny < H and ok[nx, ny]
+                    and not seen[nx, ny]):
+                seen[nx, ny] = 1
+                parent[nx * H + ny] = v
+                queue[tail] = nx * H + ny
+                tail += 1
+    return -1
+
+
+@njit(cache=True)
+def _field_bfs(free, hx, hy, dist, queue):
+    """Multi-source BFS distances from the holes over ``free`` cells."""
+    W, H = free.shape
+    tail = 0
+    for i in range(hx.shape[0]):
+        dist[hx[i], hy[i]] = 0
+        queue[tail] = hx[i] * H + hy[i]
+        tail += 1
+    head = 0
+    while head < tail:
+        v = queue[head]
+        head += 1
+        x = v // H
+        y = v % H
+        for k in range(4):
+            nx = x + _DX[k]
+            ny = y + _DY[k]
+            if (0 <= nx < W and 0 <= ny < H and free[nx, ny]
+                    and dist[nx, ny] < 0):
+                dist[nx, ny] = dist[x, y] + 1
+                queue[tail] = nx * H + ny
+                tail += 1
 
 
 def _row(cells: list[Cell]) -> tuple[Cell, ...] | None:
@@ -244,6 +364,7 @@ def convoy_pairs(instance: Instance, *, size: int = 3, seed: int = 0,
     """The pickup/dropoff cells of the convoy plan (module docstring),
     or None (with the reason in the stats under ``"failed"``)."""
     rng = random.Random(seed)
+    nrng = np.random.default_rng(seed)
     st = _State(instance)
     target = set(instance.target)
     stats = {"convoys": 0, "hops": 0, "bridge": 0, "direct": 0,
@@ -262,41 +383,46 @@ def convoy_pairs(instance: Instance, *, size: int = 3, seed: int = 0,
         # 1. sources from the rear (lifted from the live state while
         # the next one is chosen, put back after)
         srcs: list[Cell] = []
+        sur = np.array(surplus, dtype=np.int64).reshape(-1, 2)
+        ph = phi.at(sur).astype(float)
+        taken = np.zeros(len(surplus), dtype=bool)
         for _k in range(size):
-            cand = [s for s in surplus if s not in srcs]
-            if not cand:
+            if taken.all():
                 break
+            key = ph + 0.1 * nrng.random(len(surplus))
             if srcs:
                 s0 = srcs[0]
-                keys = {s: phi.get(s, 0) - spread * _d1(s, s0)
-                        + 0.1 * rng.random() for s in cand}
-            else:
-                keys = {s: phi.get(s, 0) + 0.1 * rng.random() for s in cand}
-            cand.sort(key=keys.__getitem__, reverse=True)
+                key -= spread * (np.abs(sur[:, 0] - s0[0])
+                                 + np.abs(sur[:, 1] - s0[1]))
+            key[taken] = -np.inf
+            order = np.argsort(-key, kind="stable")
             # the best 20, all of them for the first source if need be
-            for s in cand if not srcs else cand[:20]:
-                if st.removable(s):
-                    srcs.append(s)
-                    st.lift(s)
+            found = False
+            for i in (order if not srcs else order[:20]).tolist():
+                if taken[i]:  # (they sort last: every other one tried)
                     break
-            else:
+                c = surplus[i]
+                if st.removable(c):
+                    srcs.append(c)
+                    taken[i] = found = True
+                    st.lift(c)
+                    break
+            if not found:
                 break
         for s in srcs:
             st.put(s)
         if not srcs:
             stats["failed"] = 2  # nothing removable outside T
             return None, stats
-        struct = tiles - set(srcs)
+        struct = st.struct_grid(srcs)  # the tiles without the sources
         # 2. goal
         s0 = srcs[0]
-        open_holes = [h for h in holes if st.attached(struct, h)]
+        open_holes = st.touching(struct, list(holes), srcs)
         bridge = not open_holes
         if open_holes:
             goal = min(open_holes, key=lambda h: (_d1(h, s0), rng.random()))
         else:
-            front = {(c[0] + dx, c[1] + dy) for c in struct for dx, dy in _N4}
-            front_l = [c for c in front
-                       if st.attached(struct, c) and c not in srcs]
+            front_l = st.front(struct, srcs)
             if not front_l:
                 stats["failed"] = 3
                 return None, stats
@@ -322,7 +448,7 @@ def convoy_pairs(instance: Instance, *, size: int = 3, seed: int = 0,
                     c = ahead[-1]
                     nxt = [n for n in ((c[0] + dx, c[1] + dy)
                                        for dx, dy in _N4)
-                           if n not in struct and n not in ln
+                           if n not in tiles and n not in ln
                            and st.inside(n) and n not in ahead]
                     if not nxt:
                         break
