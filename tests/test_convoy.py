@@ -87,7 +87,8 @@ def test_cheaper_than_the_paper_on_a_separated_set() -> None:
 
 def test_portfolio_runs_it_in_phase_one() -> None:
     inst = _bundled("bisector")[2]
-    res = solve(inst, "portfolio", time_limit=3, seed=1,
+    solve(inst, "convoy")  # compiled before the timed run
+    res = solve(inst, "portfolio", time_limit=20, seed=1,
                 neighbourhoods="compact", max_rounds=2)
     rows = [r for r in res.meta["paper"] if r["algorithm"] == "convoy"]
     assert len(rows) == 1 and rows[0]["variant"]

@@ -87,6 +87,7 @@ def test_time_limit_holds_with_windows() -> None:
     # kernel skips what comes later for lack of time, so the next run
     # compiles that: warm up on the timed instance itself until a run
     # holds its limit (at most 4 runs).
+    solve(inst, "convoy")  # (its kernels compile here, not in a run)
     for _ in range(4):
         if solve(inst, "portfolio", time_limit=3).runtime_s <= 3 + 0.5:
             break
