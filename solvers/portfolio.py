@@ -2,15 +2,15 @@
 cheapest schedule until the time limit.
 
 Phase 1 runs CH2C (default options), MWPMexpand (GLC fallback) and GLC
-(MWPMexpand first when the boxes overlap), then the convoy planner
-(:mod:`solvers.convoy`, the cheapest of ``convoy_restarts`` seeded
-plans: tiles crawl three at a time, which the local moves cannot build
-from the paper's long trips), then — while less than ``variant_share``
-of the limit is spent — CH2C with ``bisector="best"`` and every base row
-(both strategies). Every schedule is replayed by
-:func:`instances.verify.verify`; the cheapest valid one is the incumbent,
-so the result never costs more than the best of the three paper
-algorithms whenever they finish within the limit.
+(MWPMexpand first when the boxes overlap), then, unless the bounding
+boxes overlap, the convoy planner (:mod:`solvers.convoy`, the cheapest
+of ``convoy_restarts`` seeded plans: tiles crawl three at a time, which
+the local moves cannot build from the paper's long trips), then — while
+less than ``variant_share`` of the limit is spent — CH2C with
+``bisector="best"`` and every base row (both strategies). Every schedule
+is replayed by :func:`instances.verify.verify`; the cheapest valid one
+is the incumbent, so the result never costs more than the best of the
+three paper algorithms whenever they finish within the limit.
 
 Phase 2 improves the incumbent with the neighbourhoods of
 :mod:`solvers.neighbourhoods` (compaction, relay merging, re-assignment,
@@ -67,12 +67,16 @@ def _paper_runs(instance: Instance, cost: CostModel, deadline: float,
     core: list[tuple[str, Callable[..., Result], dict[str, Any]]] = [
         ("ch2c", ch2c, {}), ("mwpm", mwpm, {"fallback": "glc"}),
         ("glc", glc, {})]
-    if separation_case(instance) == "overlap" or instance.obstacles:
+    overlap = separation_case(instance) == "overlap"
+    if overlap or instance.obstacles:
         # CH2C is the slow and costly one there (and fails on obstacles)
         core = core[1:] + core[:1]
+    # Convoys only where the shapes are apart: on overlapping boxes a
+    # convoy start is cheaper than the paper best but a poor start for the
+    # local search (overlapping-0000 at 30 s: 641 from it, 347 without)
     own: list[tuple[str, Callable[..., Result], dict[str, Any]]] = (
         [("convoy", convoy, {"restarts": convoy_restarts})]
-        if convoy_restarts > 0 else [])
+        if convoy_restarts > 0 and not overlap else [])
     variants = [("ch2c", ch2c, {"bisector": "best", "base": b,
                                 "strategy": st})
                 for st in ("one_by_one", "all_at_once") for b in _BASES]
@@ -233,7 +237,7 @@ def portfolio(instance: Instance, *, cost: CostModel | None = None,
         ends the run (``optimal``).
     convoy_restarts : int
         Seeded convoy plans tried in phase 1 (0: none; within
-        ``run_share`` of the limit).
+        ``run_share`` of the limit; not on overlapping boxes).
     repair_convoy : bool
         Let destroy-and-repair re-plan windows with the convoy planner
         too.

@@ -106,3 +106,11 @@ def test_tiny(n: int) -> None:
                     {(x, 0) for x in range(5, 5 + n)}, (0, 0), name="tiny")
     res = solve(inst, "convoy")
     assert res.schedule is None or verify(inst, res.schedule).ok
+
+
+def test_portfolio_leaves_it_out_on_overlapping_boxes() -> None:
+    inst = _bundled("overlapping")[2]
+    res = solve(inst, "portfolio", time_limit=20, seed=1,
+                neighbourhoods="compact", max_rounds=2)
+    assert all(r["algorithm"] != "convoy" for r in res.meta["paper"])
+    assert res.schedule is not None
