@@ -94,6 +94,13 @@ def test_portfolio_runs_it_in_phase_one() -> None:
     assert len(rows) == 1 and rows[0]["variant"]
     assert rows[0]["cost"] is not None
     assert res.cost <= rows[0]["cost"] + 1e-9
+    assert res.meta["start_cost"] == rows[0]["cost"]  # 1421 against 1749
+    # a convoy start only when clearly cheaper than every other run
+    alt = solve(inst, "portfolio", time_limit=20, seed=1,
+                neighbourhoods="compact", max_rounds=2, convoy_margin=1.0)
+    assert alt.meta["start_cost"] == min(
+        r["cost"] for r in alt.meta["paper"]
+        if r["algorithm"] != "convoy" and r.get("cost") is not None)
     # the paper best is over the paper's three defaults only
     paper = [r["cost"] for r in res.meta["paper"]
              if not r["variant"] and r.get("cost") is not None]
