@@ -106,7 +106,13 @@ def mode_small(count: int, limit: float) -> None:
     from experiments.reproduce import _small_instances
 
     ratios, ratios_paper = [], []
-    for inst in _small_instances(count):
+    insts = _small_instances(count)
+    # compile first: with a cold numba cache the first timed run compiled
+    # kernels inside its limit and skipped its exact step (1.312 × the
+    # optimum on boxy-0000 in session 17, 1.000 when rerun)
+    solve(insts[0], "astar", time_limit=120)
+    _run(insts[0], limit)
+    for inst in insts:
         opt = solve(inst, "astar", time_limit=120)
         if opt.status.value != "optimal":
             print(f"  {inst.name}: no proof, skipped", file=sys.stderr)
