@@ -14,7 +14,15 @@ from collections.abc import Collection, Iterable
 from typing import TYPE_CHECKING
 
 from instances.geometry import Cell, manhattan, neighbours
-from instances.schedule import DROPOFF, MOVE, PICKUP, Op, Schedule
+from instances.schedule import (
+    _MOVES,
+    DROPOFF,
+    MOVE,
+    PICKUP,
+    Op,
+    Schedule,
+    move_op,
+)
 
 if TYPE_CHECKING:
     from heuristics.grid_kernels import Occupancy
@@ -101,18 +109,6 @@ def _unwind(parent: dict[Cell, Cell | None], c: Cell) -> list[Cell]:
     return path
 
 
-_MOVES: dict[Cell, Op] = {}
-
-
-def move_op(c: Cell) -> Op:
-    """The ``move c`` operation, one shared object per cell (a schedule
-    of millions of moves holds pointers, not millions of tuples)."""
-    op = _MOVES.get(c)
-    if op is None:
-        if len(_MOVES) > 1 << 20:
-            _MOVES.clear()
-        op = _MOVES[c] = Op(MOVE, c[0], c[1])
-    return op
 
 
 class Builder:

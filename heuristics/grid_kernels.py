@@ -17,10 +17,9 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from heuristics.builder import move_op
 from instances.geometry import Cell
 from instances.jit import njit
-from instances.schedule import Op
+from instances.schedule import Op, move_op
 
 
 @njit(cache=True)
@@ -861,7 +860,7 @@ class Occupancy:
 
     def walk_ops(self, r: Cell, c: Cell) -> list[Op] | None:
         """The ``move`` operations of :meth:`walk` ``(r, c)`` (the shared
-        :func:`heuristics.builder.move_op` objects, kept per box cell so
+        :func:`instances.schedule.move_op` objects, kept per box cell so
         that a walk becomes a list by one indexing step), or None."""
         self._fit(c)
         out = _walk_astar(self.occ, r[0] - self.x0, r[1] - self.y0,

@@ -121,6 +121,20 @@ class TripProfile:
                                if self.trips else 0.0)}
 
 
+_MOVES: dict[Cell, Op] = {}
+
+
+def move_op(c: Cell) -> Op:
+    """The ``move c`` operation, one shared object per cell (a schedule
+    of millions of moves holds pointers, not millions of tuples)."""
+    op = _MOVES.get(c)
+    if op is None:
+        if len(_MOVES) > 1 << 20:
+            _MOVES.clear()
+        op = _MOVES[c] = Op(MOVE, c[0], c[1])
+    return op
+
+
 def trip_profile(schedule: Schedule) -> TripProfile:
     """:class:`TripProfile` of ``schedule`` (read as written: a pickup
     without a dropoff after it counts as an open trip, moves after the last

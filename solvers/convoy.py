@@ -58,6 +58,7 @@ import numpy as np
 from scipy.ndimage import distance_transform_cdt
 
 from heuristics.grid_kernels import Occupancy
+from heuristics.local import free_field
 from instances.config import ring_groups
 from instances.cost import CostModel
 from instances.geometry import Cell
@@ -162,8 +163,8 @@ class _State:
             return _Field(distance_transform_cdt(grid, metric="taxicab"),
                           o.x0, o.y0)
         dist = np.full(grid.shape, -1, dtype=np.int64)
-        queue = np.empty(grid.size, dtype=np.int64)
-        _field_bfs(self._free(), hx, hy, dist, queue)
+        for (x, y), d in free_field(holes, self.obst, self.box).items():
+            dist[x - o.x0, y - o.y0] = d
         return _Field(dist, o.x0, o.y0)
 
     def struct_grid(self, srcs: list[Cell]) -> np.ndarray:
@@ -320,31 +321,6 @@ def _lane_bfs(ok, start, gx, gy, seen, parent, queue):
                 queue[tail] = nx * H + ny
                 tail += 1
     return -1
-
-
-@njit(cache=True)
-def _field_bfs(free, hx, hy, dist, queue):
-    """Multi-source BFS distances from the holes over ``free`` cells."""
-    W, H = free.shape
-    tail = 0
-    for i in range(hx.shape[0]):
-        dist[hx[i], hy[i]] = 0
-        queue[tail] = hx[i] * H + hy[i]
-        tail += 1
-    head = 0
-    while head < tail:
-        v = queue[head]
-        head += 1
-        x = v // H
-        y = v % H
-        for k in range(4):
-            nx = x + _DX[k]
-            ny = y + _DY[k]
-            if (0 <= nx < W and 0 <= ny < H and free[nx, ny]
-                    and dist[nx, ny] < 0):
-                dist[nx, ny] = dist[x, y] + 1
-                queue[tail] = nx * H + ny
-                tail += 1
 
 
 def _row(cells: list[Cell]) -> tuple[Cell, ...] | None:
