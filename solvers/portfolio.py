@@ -7,8 +7,7 @@ boxes overlap, the convoy planner (:mod:`solvers.convoy`, the cheapest
 of ``convoy_restarts`` seeded plans: tiles crawl three at a time, which
 the local moves cannot build from the paper's long trips; it becomes the
 incumbent only when ``convoy_margin`` cheaper than every other run), then
-— while
-less than ``variant_share`` of the limit is spent — CH2C with
+— while less than ``variant_share`` of the limit is spent — CH2C with
 ``bisector="best"`` and every base row (both strategies). Every schedule
 is replayed by :func:`instances.verify.verify`; the cheapest valid one
 is the incumbent, so the result never costs more than the best of the
