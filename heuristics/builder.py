@@ -109,8 +109,6 @@ def _unwind(parent: dict[Cell, Cell | None], c: Cell) -> list[Cell]:
     return path
 
 
-
-
 class Builder:
     """Incrementally builds a schedule from a start state."""
 

@@ -61,7 +61,7 @@ from heuristics.grid_kernels import Occupancy
 from heuristics.local import free_field
 from instances.config import ring_groups
 from instances.cost import CostModel
-from instances.geometry import Cell
+from instances.geometry import Cell, manhattan
 from instances.instance import Instance
 from instances.jit import njit
 from instances.result import Result, Status
@@ -75,10 +75,6 @@ _R2 = tuple((dx, dy) for dx in range(-2, 3) for dy in range(-2, 3)
 _FAR = 1 << 30
 _DX = np.array([1, -1, 0, 0], dtype=np.int64)
 _DY = np.array([0, 0, 1, -1], dtype=np.int64)
-
-
-def _d1(a: Cell, b: Cell) -> int:
-    return abs(a[0] - b[0]) + abs(a[1] - b[1])
 
 
 class _State:
@@ -175,27 +171,28 @@ class _State:
             g[x - o.x0, y - o.y0] = 0
         return g
 
-    def touching(self, struct: np.ndarray, cells: list[Cell],
-                 exclude: list[Cell]) -> list[Cell]:
-        """Of ``cells`` (free, on the box), those next to ``struct`` by
-        a side, not in ``exclude``."""
+    def edge(self, struct: np.ndarray, exclude: list[Cell]) -> np.ndarray:
+        """1 on the free cells of the box next to ``struct`` by a side,
+        except ``exclude``."""
         o = self.occ
         n4 = _dilate(struct, diag=False) & (struct == 0) & self._free()
         for x, y in exclude:
             n4[x - o.x0, y - o.y0] = 0
+        return n4
+
+    def on(self, mask: np.ndarray, cells: list[Cell]) -> list[Cell]:
+        """The cells of ``cells`` (on the box) where ``mask`` is 1."""
         if not cells:
             return []
+        o = self.occ
         cx, cy = _xy(cells, o.x0, o.y0)
-        keep = n4[cx, cy].astype(bool)
+        keep = mask[cx, cy].astype(bool)
         return [c for c, k in zip(cells, keep.tolist(), strict=True) if k]
 
-    def front(self, struct: np.ndarray, exclude: list[Cell]) -> list[Cell]:
-        """Every free cell of the box next to ``struct`` by a side."""
+    def cells(self, mask: np.ndarray) -> list[Cell]:
+        """Every cell where ``mask`` is 1."""
         o = self.occ
-        n4 = _dilate(struct, diag=False) & (struct == 0) & self._free()
-        for x, y in exclude:
-            n4[x - o.x0, y - o.y0] = 0
-        xs, ys = np.nonzero(n4)
+        xs, ys = np.nonzero(mask)
         return list(zip((xs + o.x0).tolist(), (ys + o.y0).tolist(),
                         strict=True))
 
@@ -326,7 +323,7 @@ def _lane_bfs(ok, start, gx, gy, seen, parent, queue):
 def _row(cells: list[Cell]) -> tuple[Cell, ...] | None:
     """The cells as a 4-path (in some order), or None."""
     for pr in itertools.permutations(cells):
-        if all(_d1(a, b) == 1 for a, b in itertools.pairwise(pr)):
+        if all(manhattan(a, b) == 1 for a, b in itertools.pairwise(pr)):
             return pr
     return None
 
@@ -393,17 +390,19 @@ def convoy_pairs(instance: Instance, *, size: int = 3, seed: int = 0,
         struct = st.struct_grid(srcs)  # the tiles without the sources
         # 2. goal
         s0 = srcs[0]
-        open_holes = st.touching(struct, list(holes), srcs)
+        edge = st.edge(struct, srcs)  # free cells a drop can attach to
+        open_holes = st.on(edge, list(holes))
         bridge = not open_holes
         if open_holes:
-            goal = min(open_holes, key=lambda h: (_d1(h, s0), rng.random()))
+            goal = min(open_holes,
+                       key=lambda h: (manhattan(h, s0), rng.random()))
         else:
-            front_l = st.front(struct, srcs)
+            front_l = st.cells(edge)
             if not front_l:
                 stats["failed"] = 3
                 return None, stats
-            goal = min(front_l, key=lambda c: (phi.get(c, _FAR), _d1(c, s0),
-                                               rng.random()))
+            goal = min(front_l, key=lambda c: (
+                phi.get(c, _FAR), manhattan(c, s0), rng.random()))
             stats["bridge"] += 1
         # 3. lane and 4. pairs
         ln = st.lane(struct, srcs, goal) if len(srcs) == size else None
@@ -413,7 +412,7 @@ def convoy_pairs(instance: Instance, *, size: int = 3, seed: int = 0,
                 seq = []
             else:
                 first = min(itertools.permutations(srcs),
-                            key=lambda pr: sum(_d1(a, b) for a, b in
+                            key=lambda pr: sum(manhattan(a, b) for a, b in
                                                zip(pr, ln, strict=False)))
                 seq = list(zip(first, ln[:size], strict=True))
             seq += [(ln[a], ln[a + size]) for a in range(len(ln) - size)]
@@ -462,7 +461,7 @@ def _settle(st: _State, target: set[Cell], w: Cell, near: Cell) -> None:
     cand = [h for h in target - tiles if st.attached(tiles, h)]
     tiles.add(w)
     if cand:
-        q = min(cand, key=lambda h: (_d1(h, near), _d1(h, w)))
+        q = min(cand, key=lambda h: (manhattan(h, near), manhattan(h, w)))
         st.prefix([(w, q)])
 
 
